@@ -40,7 +40,7 @@ struct End {
   bool has_extension = false;
   Point3 extension_mm{};
   double extension_radius_mm = 0.0;
-  bool is_tip = false;  // a skeleton tip: the path is trimmed back to where its sphere reaches the tip
+  bool is_tip = false;  // a skeleton tip: the path ends at the centre of its closed end (closed_end)
 };
 
 // The medial-axis vertex that stands for a point: the inner pole of the surface vertex nearest to it
@@ -80,6 +80,24 @@ std::size_t trimmed_end(const VoronoiGraph& graph, const std::vector<int>& path,
   return path.size() - 1;
 }
 
+// Index of the vertex of `path` where the centerline to a skeleton tip ends when it is carried to the
+// centre of the closed end. trimmed_end stops a widened sphere short of the tip, which on a rounded end
+// is 0.3-1.35 radii before the end's centre (phantom tubes), and every terminal came out that much too
+// short. Past the trimmed vertex the path keeps running along the axis with spheres of the vessel's own
+// size as far as the centre of the end, then turns into a corner of the cap, where the spheres shrink
+// (inside a ball of radius r, a point at distance t from the centre has an inscribed radius r - t). So
+// the line continues while every sphere keeps closed_end_radius_fraction of the trimmed vertex's radius: it
+// ends within (1 - keep_fraction) r past the centre. A bump on the wall, whose trimmed vertex lies on the
+// parent's axis, gains nothing: its spheres drop at once to the bump's size.
+std::size_t closed_end(const VoronoiGraph& graph, const std::vector<int>& path,
+                       const CenterlineOptions& options) {
+  std::size_t end_idx = trimmed_end(graph, path, options.tip_coverage_radii);
+  if (!options.append_end_points) return end_idx;
+  const double min_radius_mm = options.closed_end_radius_fraction * graph.radius_mm[path[end_idx]];
+  while (end_idx + 1 < path.size() && graph.radius_mm[path[end_idx + 1]] >= min_radius_mm) ++end_idx;
+  return end_idx;
+}
+
 std::vector<Point3> read_outlet_points(const std::filesystem::path& file) {
   const CsvTable table = read_csv(file);
   const std::size_t x = table.column("x_mm", file);
@@ -102,6 +120,9 @@ void CenterlineOptions::check() const {
           "--tip-coverage-radii must exceed 1 (a vessel's skeleton lies within one radius of its axis)");
   require(std::isfinite(tip_min_branch_radii) && tip_min_branch_radii >= tip_coverage_radii,
           "--tip-min-branch-radii must be at least --tip-coverage-radii");
+  require(std::isfinite(closed_end_radius_fraction) && closed_end_radius_fraction > 0.0 &&
+              closed_end_radius_fraction <= 1.0,
+          "--closed-end-radius-fraction must be in (0, 1]");
 }
 
 CenterlineResult compute_centerlines(const TriangleMesh& surface, const CenterlineOptions& options,
@@ -177,7 +198,7 @@ CenterlineResult compute_centerlines(const TriangleMesh& surface, const Centerli
     const std::size_t first_end_idx = trimmed_end(graph, first_path, options.tip_coverage_radii);
     const int first_end = first_path[first_end_idx];
     std::vector<int> tips{first_tips.front()};
-    std::vector<int> tip_ends{first_end};
+    std::vector<int> tip_ends{first_path[closed_end(graph, first_path, options)]};
     const PathTree tree = minimal_path_tree(graph, first_end);
     // The first tip's rounded end, beyond the new root, is covered: its other corners are no outlets.
     const std::vector<int> first_cap(first_path.begin() + static_cast<std::ptrdiff_t>(first_end_idx),
@@ -186,7 +207,7 @@ CenterlineResult compute_centerlines(const TriangleMesh& surface, const Centerli
                                  nullptr, first_cap)) {
       const std::vector<int> path = backtrack(tree, tip);
       tips.push_back(tip);
-      tip_ends.push_back(path[trimmed_end(graph, path, options.tip_coverage_radii)]);
+      tip_ends.push_back(path[closed_end(graph, path, options)]);
     }
     std::size_t inlet_tip = 0;
     for (std::size_t t = 1; t < tips.size(); ++t) {
@@ -259,8 +280,7 @@ CenterlineResult compute_centerlines(const TriangleMesh& surface, const Centerli
     require(!path.empty(), surface_file, outlet_names[o],
             "cannot be reached from the inlet without crossing the wall (is it in another part of the "
             "surface, or outside it?)");
-    const std::size_t last =
-        outlets[o].is_tip ? trimmed_end(graph, path, options.tip_coverage_radii) : path.size() - 1;
+    const std::size_t last = outlets[o].is_tip ? closed_end(graph, path, options) : path.size() - 1;
     Polyline raw;
     if (inlet.has_extension && options.append_end_points) {
       raw.points_mm.push_back(inlet.extension_mm);

@@ -26,8 +26,12 @@ struct CenterlineOptions {
   // made the radius 0.1-0.2 voxel short (phantom test: 4-10% on 1.5-2 mm vessels at 0.8 mm voxels,
   // against 1-6% for the Voronoi radii).
   bool radius_from_surface = false;
-  bool append_end_points = true;      // extend lines to the centres of open ends (VMTK's AppendEndPoints)
-  double tip_coverage_radii = 1.5;    // closed surfaces: a branch covers the skeleton within this many radii
+  bool append_end_points =
+      true;  // extend lines to the centres of open (VMTK's AppendEndPoints) and closed ends
+  double tip_coverage_radii = 1.5;  // closed surfaces: a branch covers the skeleton within this many radii
+  // Closed ends: beyond where its widened sphere covers the tip, a line goes on along the skeleton while
+  // the spheres keep this fraction of their radius (to the end's centre; see closed_end).
+  double closed_end_radius_fraction = 0.9;
   double tip_min_branch_radii = 2.0;  // closed surfaces: shortest branch counted as an outlet, in radii
   bool exact_inside_test = true;      // confirm internal Voronoi vertices by ray parity (else VMTK's test)
 
@@ -39,7 +43,9 @@ struct CenterlineOptions {
     f("smoothing_radii", smoothing_radii, "half-width of the position smoothing, in local radii (0: none)");
     f("radius_from_surface", radius_from_surface,
       "set the radius to the distance to the wall after smoothing (else interpolate the Voronoi radii)");
-    f("append_end_points", append_end_points, "extend centerlines to the centres of open ends");
+    f("append_end_points", append_end_points, "extend centerlines to the centres of open and closed ends");
+    f("closed_end_radius_fraction", closed_end_radius_fraction,
+      "closed ends: a line goes on along the skeleton while its spheres keep this fraction of their radius");
     f("tip_coverage_radii", tip_coverage_radii,
       "closed surfaces: a branch covers the Voronoi skeleton within this many radii of it");
     f("exact_inside_test", exact_inside_test,
@@ -48,7 +54,7 @@ struct CenterlineOptions {
       "closed surfaces: shortest side branch taken as an outlet, in radii of its parent");
   }
   // Throws Error for an inlet that is not 3 numbers, a non-positive step, a negative smoothing, a
-  // coverage not above 1 or a minimum branch below the coverage.
+  // coverage not above 1, a minimum branch below the coverage or a closed-end fraction outside (0, 1].
   void check() const;
 };
 

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <numbers>
 #include <string>
 
@@ -93,6 +94,8 @@ TEST_F(CenterlinesTest, StraightOpenTube) {
   ASSERT_EQ(result.centerlines.size(), 1u);
   // Both ends are openings of equal size; the line runs from one opening's centre to the other's.
   const Polyline& line = result.centerlines[0].line;
+  std::printf("measured: the line runs from z = %.3f to %.3f mm (radii %.3f and %.3f mm there)\n",
+              result.inlet_mm[2], result.outlets_mm[0][2], line.radius_mm.front(), line.radius_mm.back());
   const double start_z = line.points_mm.front()[2];
   const double end_z = line.points_mm.back()[2];
   EXPECT_NEAR(std::min(start_z, end_z), 0.0, 1e-9);  // the loop centroid is exact on a ring
@@ -155,14 +158,18 @@ TEST_F(CenterlinesTest, TaperedCappedTube) {
   const CenterlineResult result = compute_centerlines(test::make_tube(spec), CenterlineOptions{});
   ASSERT_EQ(result.n_open_ends, 0u);
   ASSERT_EQ(result.centerlines.size(), 1u) << "one true outlet and no spurious one";
-  // The line ends where its sphere (widened by the 1.5 coverage factor) reaches the skeleton's tip
-  // in the corner of the cap: between 1 and 1.5 radii from the disc.
-  EXPECT_LT(result.inlet_mm[2], 2.0 * radius_at(0.0));
-  EXPECT_GT(result.outlets_mm[0][2], length_mm - 2.0 * radius_at(length_mm));
+  // A flat end's medial axis ends at the centre of the last sphere that touches the disc: a line
+  // carried to the end (closed_end) stops within (1 - closed_end_radius_fraction) = 0.1 radii of it,
+  // its sphere just touching the disc.
+  const Polyline& line = result.centerlines[0].line;
+  std::printf("measured: the line runs from z = %.3f to %.3f mm (radii %.3f and %.3f mm there)\n",
+              result.inlet_mm[2], result.outlets_mm[0][2], line.radius_mm.front(), line.radius_mm.back());
+  EXPECT_NEAR(result.inlet_mm[2], line.radius_mm.front(), 0.1 * radius_at(0.0));
+  EXPECT_NEAR(length_mm - result.outlets_mm[0][2], line.radius_mm.back(), 0.1 * radius_at(length_mm));
   // The sphere centred on the axis of a cone of half-angle α touches the wall at R = r(z)·cos α.
   const double cos_alpha = std::cos(std::atan(1.5 / length_mm));
-  // Excluded: within two radii of the discs, where the spheres touch the disc (R < r) and the line's
-  // trimmed end lies.
+  // Excluded: within two radii of the discs, where the spheres touch the disc (R < r) and the line
+  // ends.
   const Errors errors = compare(result, [&](const Vec3& p) {
     const double r = radius_at(p[2]);
     return Truth{std::hypot(p[0], p[1]), r * cos_alpha, p[2] < 2.0 * r || p[2] > length_mm - 2.0 * r};
@@ -192,15 +199,26 @@ TEST_F(CenterlinesTest, YBifurcationMarchingCubes) {
   const TriangleMesh mesh = test::make_implicit_surface(sdf, {-10, -3, -3}, {10, 3, 30}, 0.15);
   const CenterlineResult result = compute_centerlines(mesh, CenterlineOptions{});
   ASSERT_EQ(result.centerlines.size(), 2u) << "two true outlets and no spurious one";
-  EXPECT_LT(test::distance(result.inlet_mm, root), 2.0 * parent_mm);
-  // Each true outlet is the end of exactly one centerline (within two radii: the trimmed end).
+  // The lines run to the centres of the rounded ends (the capsules' end points): closed_end stops
+  // them at most (1 - closed_end_radius_fraction) = 0.1 radii past the centre; the marching-cubes
+  // grid (0.15 mm, 0.1 of the daughter's radius) and the smoothing add about as much again.
+  const double end_tolerance_radii = 0.25;
+  std::printf("measured: inlet %.3f radii from the root's end centre\n",
+              test::distance(result.inlet_mm, root) / parent_mm);
+  EXPECT_LT(test::distance(result.inlet_mm, root), end_tolerance_radii * parent_mm);
+  // Each true outlet is the end of exactly one centerline.
   for (const Vec3& outlet : {left, right}) {
     int n_found = 0;
-    for (const Vec3& end : result.outlets_mm)
-      n_found += test::distance(end, outlet) < 2.0 * daughter_mm ? 1 : 0;
+    double nearest_mm = std::numeric_limits<double>::infinity();
+    for (const Vec3& end : result.outlets_mm) {
+      nearest_mm = std::min(nearest_mm, test::distance(end, outlet));
+      n_found += test::distance(end, outlet) < end_tolerance_radii * daughter_mm ? 1 : 0;
+    }
+    std::printf("measured: a line ends %.3f radii from the end centre at x = %g\n", nearest_mm / daughter_mm,
+                outlet[0]);
     EXPECT_EQ(n_found, 1) << "outlet at x = " << outlet[0];
   }
-  // Excluded: within two radii of the rounded ends (the trimmed ends) and within two parent radii of
+  // Excluded: within two radii of the rounded ends (where the spheres shrink) and within two parent radii of
   // the junction, where the largest sphere grows to fill the fork and the line turns.
   const Errors errors = compare(result, [&](const Vec3& p) {
     const double to_parent = test::distance_to_segment(p, root, junction);
