@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
@@ -68,6 +69,7 @@ NearestTruth nearest_truth(const Network& truth, const Point3& p) {
 // What a phantom of a given size is held to (the criteria unless stated at the call).
 struct Accuracy {
   double size = 1.0;                   // PhantomOptions::size
+  std::uint64_t seed = 1;              // PhantomOptions::seed
   std::size_t min_radius_points = 10;  // least number of points where the radius is compared
   double max_radius_error = 0.1;       // relative, at every compared point
 };
@@ -76,11 +78,13 @@ void centerlines_match_truth(const std::string& tree_name, const Accuracy& accur
   Progress::set_quiet(true);
   // One folder per test process and case: ctest runs the cases of this file side by side.
   const fs::path folder =
-      fs::temp_directory_path() / ("hepaflow_test_centerlines_phantom_" + std::to_string(::getpid()) + "_" +
-                                   tree_name + "_" + std::to_string(accuracy.size));
+      fs::temp_directory_path() /
+      ("hepaflow_test_centerlines_phantom_" + std::to_string(::getpid()) + "_" + tree_name + "_" +
+       std::to_string(accuracy.size) + "_" + std::to_string(accuracy.seed));
   fs::remove_all(folder);
   PhantomOptions phantom;
   phantom.size = accuracy.size;
+  phantom.seed = accuracy.seed;
   make_phantom(phantom, folder);
   const double voxel_mm = phantom.voxel_size_mm.front();
   const Network truth = read_network(folder / "truth" / (tree_name + ".network.json"));
@@ -91,9 +95,11 @@ void centerlines_match_truth(const std::string& tree_name, const Accuracy& accur
   const Point3 inlet = truth.root().points.front().position;
   options.inlet = {inlet[0], inlet[1], inlet[2]};
   const CenterlineResult result = compute_centerlines(surface, options, tree_name + " surface");
-  std::printf("measured: %s: %zu vessels, %zu true outlets; surface of %zu triangles, %zu centerlines\n",
-              tree_name.c_str(), truth.vessels.size(), truth.terminal_ids().size(), surface.triangles.size(),
-              result.centerlines.size());
+  std::printf(
+      "measured: %s (size %.1f, seed %llu): %zu vessels, %zu true outlets; surface of %zu triangles, "
+      "%zu centerlines\n",
+      tree_name.c_str(), accuracy.size, static_cast<unsigned long long>(accuracy.seed), truth.vessels.size(),
+      truth.terminal_ids().size(), surface.triangles.size(), result.centerlines.size());
 
   // --- outlets ---------------------------------------------------------------------------------
   // A centerline to a closed end stops where its sphere, widened by the coverage factor (1.5), reaches
@@ -217,6 +223,29 @@ TEST(CenterlinesPhantom, AdultPortalVeinMatchesTheTruth) {
 // time of writing); there every point is within the 10%.
 TEST(CenterlinesPhantom, SmallPortalVeinMatchesTheTruth) {
   centerlines_match_truth("portal_vein", {.size = 0.6, .min_radius_points = 10, .max_radius_error = 0.1});
+}
+
+// Seed 2: known failures, kept to be enabled when the phantom is fixed. Each size has a pair of sibling
+// terminals that never leave each other's lumen (size 0.8: vessels 30 and 31, r = 1.47 and 1.53 mm,
+// 5.6 and 4.98 mm long, off vessel 14; size 1: vessels 46 and 47, r = 1.45 and 1.64 mm, 4.58 and
+// 4.16 mm long, off vessel 22). Both daughters leave at their Murray angles (33-44 degrees) but on the
+// same side of the parent, 20 degrees apart, and end 1.92 mm (size 0.8) and 1.54 mm (size 1) apart,
+// less than the sum of their radii: the two tubes overlap over their whole length. (The tree generator
+// does not check siblings against each other within 1.5 (r0 + r) + 1 mm of the junction, 6.2-6.6 mm
+// here, longer than these terminals.) The mask there is one lumen, an oval tube whose end has a waist
+// of 0.35 mm (size 0.8) and 0.2 mm (size 1) between the two caps in the truth and about 0.1 mm on the
+// extracted surface; its Voronoi skeleton is one sheet about 1.7 mm (size 0.8) and 1 mm (size 1) wide
+// with one tip, so one centerline ends there (at vessel 30; at vessel 47) and the other sibling
+// (vessel 31; vessel 46) gets none. At size 0.8 the largest radius error is also above 0.15: 15.6% on
+// vessel 55 (r = 1.26 mm, 3.1 voxels across, 0.2 mm short: the rasterisation error the adult case
+// describes).
+TEST(CenterlinesPhantom, DISABLED_Seed2SmallPortalVeinMatchesTheTruth) {
+  centerlines_match_truth("portal_vein",
+                          {.size = 0.8, .seed = 2, .min_radius_points = 100, .max_radius_error = 0.15});
+}
+TEST(CenterlinesPhantom, DISABLED_Seed2AdultPortalVeinMatchesTheTruth) {
+  centerlines_match_truth("portal_vein",
+                          {.size = 1.0, .seed = 2, .min_radius_points = 500, .max_radius_error = 0.15});
 }
 
 }  // namespace
