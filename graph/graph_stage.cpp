@@ -50,7 +50,9 @@ GraphResult build_network(const std::vector<CenterlinePolyline>& paths, LengthUn
     result.removals.push_back(std::move(line));
   }
   if (options.correct_junctions) {
-    result.junction_shifts = correct_junctions(result.network, options.junctions);
+    CorrectedJunctions corrected = correct_and_merge_junctions(result.network, options.junctions);
+    result.junction_shifts = std::move(corrected.shifts);
+    for (std::string& line : corrected.merges) result.removals.push_back(std::move(line));
     measure_vessels(result.network, options.radii);
   }
   if (options.scaling.enabled()) result.network = scale_network(result.network, options.scaling);

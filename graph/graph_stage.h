@@ -4,7 +4,8 @@
 //   build the tree and remove tiny cycles (tree_builder.h)
 //   measure lengths and changepoint radii (changepoints.h)
 //   remove spurious short terminal branches, judged as traced (cleaning.h)
-//   correct the junctions to the ostia (junction_correction.h), and measure again
+//   correct the junctions to the ostia, merging junctions too close to be two (junction_correction.h),
+//   and measure again
 //   optionally scale to a patient (allometric.h)
 //   write <stem>.network.json, <stem>.vtp and <stem>.vessels.csv, and the manifest record
 #pragma once
@@ -49,7 +50,7 @@ struct GraphOptions {
 
 struct GraphResult {
   Network network;
-  std::vector<std::string> removals;  // tiny cycles, duplicate paths, spurious branches
+  std::vector<std::string> removals;  // tiny cycles, duplicate paths, spurious branches, merged junctions
   std::vector<JunctionShift> junction_shifts;
 };
 

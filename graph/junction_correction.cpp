@@ -3,8 +3,11 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <deque>
+#include <set>
+#include <sstream>
 
 #include "graph/polyline.h"
+#include "graph/tree_edit.h"
 #include "pipeline/error.h"
 
 namespace hepaflow {
@@ -97,6 +100,7 @@ void JunctionCorrectionOptions::check() const {
   require(max_daughter_fraction >= 0.0 && max_daughter_fraction < 1.0,
           "ostium_max_daughter_fraction must be in [0, 1)");
   require(axis_window_radii > 0.0, "junction_axis_radii must be positive");
+  require(min_separation_radii >= 0.0, "junction_min_separation_radii must be zero or positive");
 }
 
 std::vector<JunctionShift> correct_junctions(Network& network, const JunctionCorrectionOptions& options) {
@@ -191,6 +195,61 @@ std::vector<JunctionShift> correct_junctions(Network& network, const JunctionCor
     }
   }
   return shifts;
+}
+
+CorrectedJunctions correct_and_merge_junctions(Network& network, const JunctionCorrectionOptions& options) {
+  options.check();
+  CorrectedJunctions result;
+  const char* unit = length_unit_name(network.length_unit);
+  while (true) {
+    Network corrected = network;
+    std::vector<JunctionShift> shifts = correct_junctions(corrected, options);
+    // A vessel between two junctions runs, once corrected, from its parent's junction to its own.
+    struct Candidate {
+      int id = 0;
+      double separation = 0.0;  // between the two corrected junctions
+      double radius = 0.0;
+    };
+    std::vector<Candidate> candidates;
+    for (const Vessel& v : corrected.vessels) {
+      if (!v.parent || v.children.size() < 2 || v.points.size() < 2) continue;
+      const double radius = 0.5 * (v.radius_in + v.radius_out);
+      const double separation = (position_of(v.points.back()) - position_of(v.points.front())).norm();
+      if (separation < options.min_separation_radii * radius)
+        candidates.push_back({v.id, separation, radius});
+    }
+    if (candidates.empty()) {
+      network = std::move(corrected);
+      result.shifts = std::move(shifts);
+      return result;
+    }
+    // The closest first; a vessel next to one already folded waits for the next round, in which its
+    // junctions are corrected again with the merged junction's daughters.
+    std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
+      return a.separation / a.radius < b.separation / b.radius;
+    });
+    std::set<int> folded;
+    for (const Candidate& c : candidates) {
+      const Vessel& v = network.vessels[static_cast<std::size_t>(c.id)];
+      const bool next_to_folded =
+          folded.count(*v.parent) != 0 || std::any_of(v.children.begin(), v.children.end(),
+                                                      [&](int child) { return folded.count(child) != 0; });
+      if (next_to_folded) continue;
+      folded.insert(c.id);
+      const auto& a = corrected.vessels[static_cast<std::size_t>(c.id)].points.front().position;
+      const auto& b = corrected.vessels[static_cast<std::size_t>(c.id)].points.back().position;
+      std::ostringstream text;
+      text.precision(4);
+      text << "close junctions merged: the corrected junctions at (" << a[0] << ", " << a[1] << ", " << a[2]
+           << ") and (" << b[0] << ", " << b[1] << ", " << b[2] << ") are " << c.separation << " " << unit
+           << " apart, closer than " << options.min_separation_radii << " radii of the vessel between them ("
+           << options.min_separation_radii * c.radius << " " << unit
+           << "); the vessel between them is removed and its " << v.children.size()
+           << " daughters leave the first junction (one junction of higher order)";
+      result.merges.push_back(text.str());
+    }
+    network = renumber_breadth_first(with_vessels_collapsed(network, folded), "");
+  }
 }
 
 }  // namespace hepaflow

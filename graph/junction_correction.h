@@ -30,6 +30,24 @@
 // axes meet. Straight axes meet at the branch point exactly; an axis curving with curvature κ misses
 // it by about κ(d + w r)^2/2 for an ostium d past the branch point.
 //
+// Junctions too close to be two. The tree is split where centerlines leave each other's spheres
+// (tree_builder.h), and daughters that leave more than TreeBuildOptions::junction_merge_radii after
+// the first do not join its junction: at a trifurcation whose two daughters part at a narrow angle,
+// those two leave a radius or more after the third (sin of their angle sets where they part), and the
+// trifurcation is traced as two bifurcations with a short vessel between them. Their corrected
+// junctions, where the vessels' axes meet, tell the two apart: the daughters' axes of both meet at the
+// one branch point, so the corrected junctions lie together, while a real vessel separates them by its
+// length. A corrected junction is determined to about half a daughter radius (the shared lumen of a
+// junction is a region a radius long; measured up to 0.5 radii on the phantom's own points,
+// tests/graph/test_graph_phantom.cpp), so two estimates of one branch point lie within about one
+// radius of each other: a vessel whose corrected junctions are closer than min_separation_radii of its
+// own radius is not resolved as a vessel, and its daughters leave its parent's junction. The merged
+// junction is corrected again from the centerlines as traced, with all its daughters' axes. Measured
+// on the phantom's Voronoi centerlines (tests/graph/test_graph_pipeline_phantom.cpp, size 0.8): the
+// root trifurcations of seeds 2 and 3 traced as two bifurcations have their corrected junctions 0.62
+// and 0.50 radii apart, while the real vessels between junctions keep 3.1 radii or more (2.9 on the
+// truth's own points); the phantom grows no vessel shorter than 2 radii.
+//
 // A daughter that runs inside its siblings for more than max_daughter_fraction of its length (a
 // narrow fork of near-parallel vessels) has its ostium placed there instead, so that no daughter
 // shrinks to a stub a 1D solver cannot use. Lengths follow from the re-cut points (arc length); radii
@@ -37,6 +55,7 @@
 #pragma once
 
 #include <array>
+#include <string>
 #include <vector>
 
 #include "graph/network.h"
@@ -51,6 +70,10 @@ struct JunctionCorrectionOptions {
   // The axes that meet at the branch point are fitted over this many radii: a daughter's from its
   // ostium on, the parent's up to where the centerlines diverged.
   double axis_window_radii = 3.0;
+  // A vessel between two junctions whose corrected positions are closer than this many of its radii
+  // is no vessel: the two are one junction (0: never merge). 1: two estimates of one branch point, each
+  // good to half a radius, lie within a radius of each other.
+  double min_separation_radii = 1.0;
 
   template <class Fields>
   void fields(Fields& f) {
@@ -60,6 +83,9 @@ struct JunctionCorrectionOptions {
       "a daughter gives at most this fraction of its length to its parent at a corrected junction");
     f("junction_axis_radii", axis_window_radii,
       "the vessel axes that meet at a corrected junction are fitted over this many radii");
+    f("junction_min_separation_radii", min_separation_radii,
+      "corrected junctions closer than this many radii of the vessel between them are one junction (0: "
+      "never)");
   }
   void check() const;
 };
@@ -74,5 +100,17 @@ struct JunctionShift {
 // Corrects every junction of `network` (vessels with two or more children), root first. Vessels
 // need their centerline points (at least two each); lengths are set to the new arc lengths.
 std::vector<JunctionShift> correct_junctions(Network& network, const JunctionCorrectionOptions& options);
+
+struct CorrectedJunctions {
+  std::vector<JunctionShift> shifts;
+  std::vector<std::string> merges;  // one line per vessel folded into its parent's junction
+};
+
+// Corrects every junction of `network` (as traced, its radii measured), first merging the junctions
+// that are too close to be two (min_separation_radii): the correction is tried, the vessels whose
+// corrected junctions lie closer than min_separation_radii of their radius are folded into their
+// parents' junctions in the traced tree (with_vessels_collapsed, tree_edit.h), and this repeats until
+// none is left. Ids are breadth-first afterwards.
+CorrectedJunctions correct_and_merge_junctions(Network& network, const JunctionCorrectionOptions& options);
 
 }  // namespace hepaflow

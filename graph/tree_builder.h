@@ -8,7 +8,9 @@
 // placed where the separating paths last ran together (|p - b(p)| <= divergence_fraction·r_b); the
 // paths that separate within junction_merge_radii radii of that first separation leave at the same
 // junction, so three or more daughters form one trifurcation (or higher) instead of a chain of
-// bifurcations a fraction of a radius long. The trunk of a group becomes a vessel, its daughter
+// bifurcations a fraction of a radius long (daughters parting later, two at a narrow angle, are
+// merged after the junction correction when their junctions prove too close to be two:
+// JunctionCorrectionOptions::min_separation_radii). The trunk of a group becomes a vessel, its daughter
 // groups its children. Two paths that separate and run together again within cycle_max_radii radii
 // enclose a tiny cycle (a hole in a segmentation, a kissing vessel); they are kept as one vessel and
 // the cycle is reported. Vessels are oriented from the inlet; vessel 0 is the root and ids are

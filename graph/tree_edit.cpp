@@ -7,6 +7,18 @@
 #include "graph/polyline.h"
 
 namespace hepaflow {
+namespace {
+
+int depth_of(const Network& network, int id) {
+  int depth = 0;
+  for (auto parent = network.vessels[static_cast<std::size_t>(id)].parent; parent;
+       parent = network.vessels[static_cast<std::size_t>(*parent)].parent) {
+    ++depth;
+  }
+  return depth;
+}
+
+}  // namespace
 
 Network without_vessels(const Network& network, const std::set<int>& removed) {
   std::map<int, int> new_id_of;
@@ -63,6 +75,34 @@ std::vector<int> merge_series_vessels(Network& network) {
     absorbed_into = std::move(renumbered);
   }
   return {absorbed_into.begin(), absorbed_into.end()};
+}
+
+Network with_vessels_collapsed(const Network& network, const std::set<int>& collapsed) {
+  Network folded = network;
+  // Deepest first: folding a vessel moves its daughters to its parent, which may be folded next.
+  std::vector<int> order(collapsed.begin(), collapsed.end());
+  std::sort(order.begin(), order.end(),
+            [&](int a, int b) { return depth_of(network, a) > depth_of(network, b); });
+  for (int id : order) {
+    Vessel& vessel = folded.vessels[static_cast<std::size_t>(id)];
+    const int parent_id = vessel.parent.value();
+    for (int child_id : vessel.children) {
+      Vessel& child = folded.vessels[static_cast<std::size_t>(child_id)];
+      CenterlinePolyline points = vessel.points;
+      const bool shared_point =
+          !points.empty() && !child.points.empty() &&
+          (position_of(points.back()) - position_of(child.points.front())).norm() <= 1e-12;
+      points.insert(points.end(), child.points.begin() + (shared_point ? 1 : 0), child.points.end());
+      child.points = std::move(points);
+      child.parent = parent_id;
+    }
+    std::vector<int>& siblings = folded.vessels[static_cast<std::size_t>(parent_id)].children;
+    const auto at = std::find(siblings.begin(), siblings.end(), id);
+    const std::vector<int> daughters = vessel.children;
+    siblings.insert(siblings.erase(at), daughters.begin(), daughters.end());
+    vessel.children.clear();
+  }
+  return without_vessels(folded, collapsed);
 }
 
 void set_raw_dimensions(Vessel& vessel) {

@@ -19,6 +19,13 @@ Network without_vessels(const Network& network, const std::set<int>& removed);
 // whose length and radii the caller must measure again.
 std::vector<int> merge_series_vessels(Network& network);
 
+// The network with each vessel of `collapsed` (never the root) folded into its parent's junction: its
+// daughters become its parent's, in its place among the parent's daughters, and each is prefixed with
+// its points, so that every daughter's centerline still runs from the parent's end as it was traced.
+// A collapsed vessel may be the parent of another (the deeper one is folded first). Ids are
+// renumbered densely in the previous order.
+Network with_vessels_collapsed(const Network& network, const std::set<int>& collapsed);
+
 // Arc length of the points, the raw mean radius and its standard deviation: the first estimate of a
 // vessel's dimensions before the changepoint analysis.
 void set_raw_dimensions(Vessel& vessel);

@@ -283,9 +283,15 @@ TEST(GraphPipelinePhantom, AdultHepaticArtery) {
 // Known failures, kept to be enabled when fixed. Seed 2: the centerline stage gives no centerline to
 // one true outlet at both sizes (29 of 30 at size 0.8: vessel 31, a terminal 4.98 mm = 3.3 of its
 // radii long; 31 of 32 at size 1), so a vessel is missing. Seed 3 (size 0.8): the root's
-// trifurcation becomes two bifurcations 4.7 mm (0.95 root radii) apart, because the third daughter's
-// centerline leaves the trunk's spheres more than junction_merge_radii (1 radius) after the first
-// (tree_builder.h); on the truth's own points (test_graph_phantom.cpp) the same trifurcation is found.
+// trifurcation, traced as two bifurcations (its third daughter's centerline leaves the trunk's
+// spheres more than junction_merge_radii after the first, tree_builder.h), is now one junction: the
+// two corrected junctions lie 0.5 radii apart and are merged (JunctionCorrectionOptions::
+// min_separation_radii; seed 2's root likewise, 0.62 radii), and the topology matches. What still
+// fails is one length: the terminal truth 61 (6.4 mm, 4.5 of its radii) at a fork of two short
+// daughters (the other 4.2 radii) comes out 0.74 mm short against the 0.70 mm (half a radius) bound,
+// its junction corrected 0.78 mm downstream of the branch point because the smaller daughter's axis,
+// fitted over the 2.8 mm of line past its ostium, misses the branch point by 0.7 mm -- the limit the
+// check grants 1.5 radii for daughters under 4 radii, met here just above it.
 TEST(GraphPipelinePhantom, DISABLED_Seed2PortalVein) {
   graph_matches_truth({.size = 0.8, .seed = 2, .tree = "portal_vein"});
 }

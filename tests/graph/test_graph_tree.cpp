@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "graph/centerline_io.h"
@@ -161,6 +162,80 @@ TEST(GraphTree, ThreeDaughtersLeavingTogetherFormOneTrifurcation) {
   const std::vector<int> match = testing::match_vessels(result.network, truth);
   expect_same_topology(result.network, truth, match);
   EXPECT_EQ(result.network.vessels[0].children.size(), 3u);
+}
+
+// A trifurcation whose third daughter leaves late: two daughters 20 degrees apart stay inside each
+// other's spheres until about r/sin(20) = 3 of their radii past the branch point, more than the tree
+// builder's junction_merge_radii after the third has left them, so the centerlines trace two
+// bifurcations with a short vessel between them (raw junctions 2.1 mm apart, measured). Both corrected
+// junctions lie at the branch point (1.7 mm, a third of the short vessel's radius, apart), and are
+// merged into one trifurcation.
+TEST(GraphTree, TrifurcationWhoseThirdDaughterLeavesLateIsOneJunction) {
+  TrueTree truth;
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  const double root_radius = 4.0;
+  truth.add_root({0, 0, 0}, z, 40.0, root_radius, root_radius);
+  truth.add_vessel(0, tilt(z, Eigen::Vector3d::UnitX(), 50.0), 30.0, 2.8, 2.8);
+  const Eigen::Vector3d pair_axis = tilt(z, -Eigen::Vector3d::UnitX(), 30.0);
+  truth.add_vessel(0, tilt(pair_axis, Eigen::Vector3d::UnitY(), 10.0), 30.0, 2.5, 2.5);
+  truth.add_vessel(0, tilt(pair_axis, -Eigen::Vector3d::UnitY(), 10.0), 30.0, 2.5, 2.5);
+  const Eigen::Vector3d branch_point = truth.vessels()[0].axis.back();
+
+  // The premise: without merging, two junctions.
+  GraphOptions unmerged;
+  unmerged.junctions.min_separation_radii = 0.0;
+  const GraphResult traced = build(truth.vmtk_paths(PathStyle{}), unmerged);
+  ASSERT_EQ(traced.network.vessels.size(), 5u);
+  ASSERT_EQ(traced.network.vessels[0].children.size(), 2u);
+
+  const GraphResult result = build(truth.vmtk_paths(PathStyle{}));
+  const std::vector<int> match = testing::match_vessels(result.network, truth);
+  expect_same_topology(result.network, truth, match);
+  ASSERT_EQ(result.network.vessels[0].children.size(), 3u);
+  ASSERT_EQ(result.removals.size(), 1u);
+  EXPECT_NE(result.removals.front().find("close junctions merged"), std::string::npos);
+  // The merged junction is corrected with all three daughters' axes: within a root radius of the
+  // branch point, the bound of JunctionInsideABulbMovesToWithinOneRadiusOfTheBranchPoint.
+  const double junction_error = (position_of(result.network.vessels[0].points.back()) - branch_point).norm();
+  std::printf(
+      "measured: late trifurcation: merged junction %.2f mm (%.2f root radii) from the branch point\n",
+      junction_error, junction_error / root_radius);
+  EXPECT_LT(junction_error, root_radius);
+  // 10%: the bound, as for the two-generation tree.
+  for (std::size_t i = 0; i < result.network.vessels.size(); ++i) {
+    const testing::TrueVessel& t = truth.vessels()[static_cast<std::size_t>(match[i])];
+    EXPECT_NEAR(result.network.vessels[i].length, t.length(), 0.10 * t.length()) << "vessel " << i;
+  }
+}
+
+// Two bifurcations 3 radii (of the vessel between them) apart are two junctions: the vessel between
+// them is resolved, its corrected junctions are about its length apart, three times the merging
+// threshold.
+TEST(GraphTree, BifurcationsThreeRadiiApartStayTwoJunctions) {
+  TrueTree truth;
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  truth.add_root({0, 0, 0}, z, 40.0, 4.0, 4.0);
+  truth.add_vessel(0, tilt(z, Eigen::Vector3d::UnitX(), 45.0), 30.0, 2.8, 2.8);
+  const double short_radius = 3.2;
+  const Eigen::Vector3d short_axis = tilt(z, -Eigen::Vector3d::UnitX(), 30.0);
+  const int short_idx = truth.add_vessel(0, short_axis, 3.0 * short_radius, short_radius, short_radius);
+  truth.add_vessel(short_idx, tilt(short_axis, Eigen::Vector3d::UnitY(), 35.0), 25.0, 2.4, 2.4);
+  truth.add_vessel(short_idx, tilt(short_axis, -Eigen::Vector3d::UnitY(), 35.0), 25.0, 2.4, 2.4);
+
+  const GraphResult result = build(truth.vmtk_paths(PathStyle{}));
+  const std::vector<int> match = testing::match_vessels(result.network, truth);
+  expect_same_topology(result.network, truth, match);
+  EXPECT_TRUE(result.removals.empty());
+  for (std::size_t i = 0; i < result.network.vessels.size(); ++i) {
+    if (match[i] != short_idx) continue;
+    const Vessel& v = result.network.vessels[i];
+    const double separation = (position_of(v.points.back()) - position_of(v.points.front())).norm();
+    std::printf(
+        "measured: short vessel of 3 radii: corrected junctions %.2f mm (%.2f radii) apart, length %.2f mm\n",
+        separation, separation / short_radius, v.length);
+    // Within a radius of its true length: each corrected junction is good to half a radius.
+    EXPECT_NEAR(v.length, 3.0 * short_radius, short_radius);
+  }
 }
 
 TEST(GraphTree, SpuriousShortBranchIsRemovedAndReported) {
