@@ -67,13 +67,14 @@ double truth_arc_to(const Vessel& vessel, const Eigen::Vector3d& point) {
 }
 
 struct Tally {
-  int n_resolved = 0;                     // vessels at least 3 voxels across
-  int n_radius_over_10_percent = 0;       // of those, radius off the truth by 10% or more
-  int n_length_outside_rule = 0;          // of those, length outside the rule
-  double mean_radius_error = 0.0;         // relative, signed
-  double worst_radius_error = 0.0;        // relative
-  double worst_graph_radius_error = 0.0;  // relative to the median of the vessel's centerline radii
-  double worst_length_error = 0.0;        // relative, vessels at least 5 radii long
+  int n_resolved = 0;                         // vessels at least 3 voxels across
+  int n_radius_over_10_percent = 0;           // of those, radius off the truth by 10% or more
+  int n_length_outside_rule = 0;              // of those, length outside the rule
+  int n_length_outside_rule_whole_truth = 0;  // the same, against the truth's whole arc
+  double mean_radius_error = 0.0;             // relative, signed
+  double worst_radius_error = 0.0;            // relative
+  double worst_graph_radius_error = 0.0;      // relative to the median of the vessel's centerline radii
+  double worst_length_error = 0.0;            // relative, vessels at least 5 radii long
   double worst_short_length_error_radii = 0.0;
   double worst_end_shortfall_radii = 0.0;  // how far before the truth's ends the centerlines stop
 };
@@ -177,14 +178,13 @@ void graph_matches_truth(const Case& c) {
     const Vessel& t = truth.vessels[static_cast<std::size_t>(match[static_cast<std::size_t>(v.id)])];
     EXPECT_EQ(test::topology_mismatch(v, truth, match), "") << label;
 
-    // The length the graph stage is held to. The centerline stage stops its lines to closed ends (the
-    // terminals' caps, and the root's at the hilum) where a sphere widened by its tip coverage (1.5)
-    // reaches the skeleton's tip: 0.3-1.35 radii before the truth's end points, measured, with the
-    // sphere there still at the vessel's radius, so that nothing in the line tells how much is
-    // missing. That shortfall is the centerline stage's (printed as miss/r; held above to its own
-    // test's bound). The graph stage is held to the truth's arc between its branch points cut where
-    // the centerlines end: for a terminal at the truth axis point nearest to the line's end, for the
-    // root nearest to its start.
+    // The length the graph stage is held to: the truth's arc between its branch points, cut where the
+    // centerlines end (for a terminal at the truth axis point nearest to the line's end, for the root
+    // nearest to its start). The centerline stage carries its lines to the centres of the closed ends
+    // (the terminals' caps and the root's at the hilum: CenterlineOptions::closed_end_radius_fraction),
+    // and still stops 0-0.6 radii before the truth's end points (measured); that shortfall is the
+    // centerline stage's, printed as miss/r. Against the whole truth arc the rule is counted
+    // and printed too.
     const std::vector<double> truth_arc = cumulative_arc_length(t.points);
     const double arc_scale = t.length / truth_arc.back();  // 1 up to rounding: truth lengths are arcs
     const double ref_begin_arc = v.parent ? 0.0 : truth_arc_to(t, position_of(v.points.front()));
@@ -219,8 +219,8 @@ void graph_matches_truth(const Case& c) {
     // rule of test_graph_phantom.cpp: a corrected junction is determined to about half a daughter
     // radius, the shared lumen of a junction being a region a radius long, which is 10% only from 5
     // radii on). Except at junctions with a daughter shorter than 4 of its radii: the centerlines of
-    // such a daughter, stopping a radius short of its cap, end before or just past where it leaves
-    // its sibling's lumen, so no stretch of its own axis is left to fit (JunctionCorrectionOptions::
+    // such a daughter end before or just past where it leaves its sibling's lumen, so little of its
+    // own axis is left to fit (JunctionCorrectionOptions::
     // axis_window_radii), and the junction lands up to 1.6 daughter radii from the branch point
     // (measured, size 0.8: a 33-degree fork with a daughter of 3.6 radii; size 1: a fork of two
     // daughters of 3.2-3.3 radii). Those vessels -- the parent and the daughters -- are held to 1.5
@@ -233,6 +233,10 @@ void graph_matches_truth(const Case& c) {
           std::max(tally.worst_short_length_error_radii, length_error / r_true);
     } else {
       tally.worst_length_error = std::max(tally.worst_length_error, length_error / length_ref);
+    }
+    const bool is_short_in_truth = t.length < 5.0 * r_true;
+    if (std::abs(v.length - t.length) > (is_short_in_truth ? 0.5 * r_true : 0.1 * t.length)) {
+      ++tally.n_length_outside_rule_whole_truth;
     }
     EXPECT_LE(length_error, at_short_daughter_junction[static_cast<std::size_t>(t.id)]
                                 ? std::max(length_bound, 1.5 * r_true)
@@ -261,12 +265,13 @@ void graph_matches_truth(const Case& c) {
       "%s: %d vessels at least 3 voxels across. Radius error mean %+.1f%%, worst %.1f%% (%d at 10%% or "
       "more); "
       "graph against the centerline's median radius worst %.1f%%. Length error worst %.1f%% (under 5 radii "
-      "long: %.2f radii), %d outside the issue's rule. The centerlines stop up to %.2f radii before the "
+      "long: %.2f radii), %d outside the issue's rule (%d against the whole truth). The centerlines stop up "
+      "to %.2f radii before the "
       "truth's ends\n",
       label.c_str(), tally.n_resolved, 100.0 * tally.mean_radius_error, 100.0 * tally.worst_radius_error,
       tally.n_radius_over_10_percent, 100.0 * tally.worst_graph_radius_error,
       100.0 * tally.worst_length_error, tally.worst_short_length_error_radii, tally.n_length_outside_rule,
-      tally.worst_end_shortfall_radii);
+      tally.n_length_outside_rule_whole_truth, tally.worst_end_shortfall_radii);
 }
 
 // A small liver: the portal vein from 5.2 mm down to 1.2 mm radius (66 vessels).
