@@ -119,7 +119,10 @@ class TreeGrower {
 
   // Whether the candidate fits: inside the liver with the margin, clear of the other trees, and clear
   // of this tree's vessels (siblings placed in this split included) except the parent and siblings
-  // within `exempt_mm` of the junction, where they necessarily meet.
+  // within `exempt_mm` of the junction, where they necessarily meet. The end of the candidate must
+  // still not overlap a sibling, however near the junction: two short siblings leaving 20 degrees
+  // apart would otherwise lie inside each other all along, one oval lumen that no image shows as two
+  // vessels (seed 2 grew such pairs, 4.98 and 5.6 mm long with ends 1.9 mm apart at radius 1.5 mm).
   bool fits(const std::vector<Vector3d>& points, const std::vector<double>& radii, int parent_idx,
             double exempt_mm, const std::vector<int>& sibling_idx) const {
     std::vector<int> near_junction_ignored = sibling_idx;
@@ -135,6 +138,10 @@ class TreeGrower {
                           near_junction ? near_junction_ignored : std::vector<int>{})) {
         return false;
       }
+    }
+    if (parent_idx >= 0 && !sibling_idx.empty()) {
+      const std::vector<int> parent_only{parent_idx};
+      if (!self_.is_clear(points.back(), radii.back(), 0.0, parent_only)) return false;
     }
     return true;
   }

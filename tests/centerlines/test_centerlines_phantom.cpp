@@ -206,14 +206,16 @@ void centerlines_match_truth(const std::string& tree_name, const Accuracy& accur
   fs::remove_all(folder);
 }
 
-// The adult-size liver (users' data): every criterion of the issue but the largest radius error,
-// which is 12.7% (18 of 680 compared points at 10% or more, mean 3.4%). Those points are mid-vessel on
-// thin vessels, 1.5-1.9 mm radius (3.75-4.8 voxels across), and all short: there the extracted surface
-// itself is narrower than the truth. Measured at the worst points (vessel 46, r = 1.50 mm, its axis
-// nearly along x): the surface vertices within 0.4 mm of the cross-section lie 1.19-1.34 mm from the
-// true axis at the nearest and 1.34-1.51 mm on average, and the computed radius is 1.33-1.37 mm, i.e.
-// the maximum inscribed sphere of the surface it is given. The error is the rasterised mask's (up to
-// half a voxel, 0.4 mm, per side) left after the smoothing, not the sphere's; 0.15 bounds it.
+// The adult-size liver (users' data) and a second seed at two sizes: every criterion of the issue but
+// the largest radius error, which is 10.3-11.7% at 1-3 of 200-700 compared points (mean 3.1-3.5%;
+// measured). Those points are mid-vessel on thin vessels, 1.3-1.9 mm radius (3.1-4.8 voxels across):
+// there the extracted surface itself is narrower than the truth. Measured at such points (an earlier
+// phantom's vessel 46, r = 1.50 mm, its axis nearly along x): the surface vertices within 0.4 mm of
+// the cross-section lie 1.19-1.34 mm from the true axis at the nearest and 1.34-1.51 mm on average,
+// and the computed radius is 1.33-1.37 mm, i.e. the maximum inscribed sphere of the surface it is
+// given. The error is the rasterised mask's (up to half a voxel, 0.4 mm, per side) left after the
+// smoothing, not the sphere's (other smoothing pass bands, 0.05-0.4, and 40 iterations were tried:
+// none brings it under 10%); 0.15 bounds it.
 TEST(CenterlinesPhantom, AdultPortalVeinMatchesTheTruth) {
   centerlines_match_truth("portal_vein", {.size = 1.0, .min_radius_points = 500, .max_radius_error = 0.15});
 }
@@ -225,25 +227,14 @@ TEST(CenterlinesPhantom, SmallPortalVeinMatchesTheTruth) {
   centerlines_match_truth("portal_vein", {.size = 0.6, .min_radius_points = 10, .max_radius_error = 0.1});
 }
 
-// Seed 2: known failures, kept to be enabled when the phantom is fixed. Each size has a pair of sibling
-// terminals that never leave each other's lumen (size 0.8: vessels 30 and 31, r = 1.47 and 1.53 mm,
-// 5.6 and 4.98 mm long, off vessel 14; size 1: vessels 46 and 47, r = 1.45 and 1.64 mm, 4.58 and
-// 4.16 mm long, off vessel 22). Both daughters leave at their Murray angles (33-44 degrees) but on the
-// same side of the parent, 20 degrees apart, and end 1.92 mm (size 0.8) and 1.54 mm (size 1) apart,
-// less than the sum of their radii: the two tubes overlap over their whole length. (The tree generator
-// does not check siblings against each other within 1.5 (r0 + r) + 1 mm of the junction, 6.2-6.6 mm
-// here, longer than these terminals.) The mask there is one lumen, an oval tube whose end has a waist
-// of 0.35 mm (size 0.8) and 0.2 mm (size 1) between the two caps in the truth and about 0.1 mm on the
-// extracted surface; its Voronoi skeleton is one sheet about 1.7 mm (size 0.8) and 1 mm (size 1) wide
-// with one tip, so one centerline ends there (at vessel 30; at vessel 47) and the other sibling
-// (vessel 31; vessel 46) gets none. At size 0.8 the largest radius error is also above 0.15: 15.6% on
-// vessel 55 (r = 1.26 mm, 3.1 voxels across, 0.2 mm short: the rasterisation error the adult case
-// describes).
-TEST(CenterlinesPhantom, DISABLED_Seed2SmallPortalVeinMatchesTheTruth) {
+// Seed 2 once grew, at both sizes, a pair of sibling terminals that lay inside each other all along
+// (one oval lumen with one skeleton tip, so one outlet was missed); the tree generator now keeps a
+// daughter's end clear of its siblings (phantom/tree_generator.cpp, fits), and every outlet is found.
+TEST(CenterlinesPhantom, Seed2SmallPortalVeinMatchesTheTruth) {
   centerlines_match_truth("portal_vein",
                           {.size = 0.8, .seed = 2, .min_radius_points = 100, .max_radius_error = 0.15});
 }
-TEST(CenterlinesPhantom, DISABLED_Seed2AdultPortalVeinMatchesTheTruth) {
+TEST(CenterlinesPhantom, Seed2AdultPortalVeinMatchesTheTruth) {
   centerlines_match_truth("portal_vein",
                           {.size = 1.0, .seed = 2, .min_radius_points = 500, .max_radius_error = 0.15});
 }
