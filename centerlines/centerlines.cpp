@@ -263,6 +263,7 @@ CenterlineResult compute_centerlines(const TriangleMesh& surface, const Centerli
 
   start = std::chrono::steady_clock::now();
   std::vector<int> targets;
+  targets.reserve(outlets.size());
   for (const End& end : outlets) targets.push_back(end.voronoi_idx);
   const auto leaves_surface = [&](int a, int b) {
     return queries.segment_crosses(graph.positions_mm[a], graph.positions_mm[b]);

@@ -21,6 +21,7 @@ std::size_t ostium_idx(const CenterlinePolyline& daughter,
   const std::vector<double> arc = cumulative_arc_length(daughter);
   const std::size_t last_idx = index_at_arc(arc, max_fraction * arc.back());
   std::vector<std::vector<double>> sibling_arcs;
+  sibling_arcs.reserve(siblings.size());
   for (const CenterlinePolyline* sibling : siblings) sibling_arcs.push_back(cumulative_arc_length(*sibling));
   for (std::size_t k = 0; k < last_idx; ++k) {
     const Eigen::Vector3d p = position_of(daughter[k]);

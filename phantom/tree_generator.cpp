@@ -47,7 +47,7 @@ void bent_curve(const Vector3d& start, const Vector3d& t0, const Vector3d& towar
                 double length_mm, double r_in_mm, double r_out_mm, double spacing_mm,
                 std::vector<Vector3d>& points, std::vector<double>& radii) {
   const Vector3d t1 = rotate(t0, t0.cross(towards).normalized(), bend_rad);
-  const Vector3d p0 = start;
+  const Vector3d& p0 = start;
   const Vector3d p3 = start + length_mm * (t0 + t1).normalized();
   const Vector3d p1 = p0 + t0 * (length_mm / 3.0);
   const Vector3d p2 = p3 - t1 * (length_mm / 3.0);
@@ -72,7 +72,7 @@ void bent_curve(const Vector3d& start, const Vector3d& t0, const Vector3d& towar
     } else {
       while (arc[j + 1] < s) ++j;
       const double f = (s - arc[j]) / (arc[j + 1] - arc[j]);
-      points.push_back(dense[j] + f * (dense[j + 1] - dense[j]));
+      points.emplace_back(dense[j] + f * (dense[j + 1] - dense[j]));
     }
     radii.push_back(r_in_mm + (r_out_mm - r_in_mm) * static_cast<double>(k) / n_steps);
   }
@@ -127,7 +127,7 @@ class TreeGrower {
             double exempt_mm, const std::vector<int>& sibling_idx) const {
     std::vector<int> near_junction_ignored = sibling_idx;
     if (parent_idx >= 0) near_junction_ignored.push_back(parent_idx);
-    const Vector3d junction = points.front();
+    const Vector3d& junction = points.front();
     for (std::size_t k = 0; k < points.size(); ++k) {
       const Vector3d& p = points[k];
       const double r = radii[k];
@@ -238,7 +238,8 @@ class TreeGrower {
       for (double factor : {1.0, 0.75, 0.55, 0.4}) {
         for (int turn = 0; turn < 14 && !placed; ++turn) {
           // Turns of 0, +25, -25, +50, -50, ... degrees about the parent's axis.
-          const double turn_rad = ((turn + 1) / 2) * 25.0 * kDegree * (turn % 2 == 1 ? 1.0 : -1.0);
+          const int n_steps = (turn + 1) / 2;
+          const double turn_rad = n_steps * 25.0 * kDegree * (turn % 2 == 1 ? 1.0 : -1.0);
           const double azimuth = azimuths[i] + turn_rad;
           const Vector3d side = std::cos(azimuth) * binormal + std::sin(azimuth) * normal;
           const Vector3d d = (std::cos(theta) * t + std::sin(theta) * side).normalized();

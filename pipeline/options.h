@@ -192,7 +192,10 @@ void read_options(const toml::table& table, Options& options, const std::filesys
   for (const auto& [key, value] : table) {
     if (reader.known.count(key) == 0) {
       std::string known;
-      for (const std::string& name : reader.known) known += (known.empty() ? "" : ", ") + name;
+      for (const std::string& name : reader.known) {
+        if (!known.empty()) known += ", ";
+        known += name;
+      }
       throw Error(file, section.empty() ? key : section + "." + key,
                   "unknown key (known keys: " + known + ")");
     }
