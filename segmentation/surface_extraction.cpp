@@ -12,6 +12,7 @@
 #include <vtkWindowedSincPolyDataFilter.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <utility>
@@ -106,19 +107,21 @@ void SurfaceOptions::check() const {
   require(decimate_reduction >= 0.0 && decimate_reduction < 1.0, "decimate_reduction must be in [0, 1)");
 }
 
-TriangleMesh extract_surface(const Mask& mask, const SurfaceOptions& options, const std::string& item) {
-  options.check();
-  vtkSmartPointer<vtkImageData> image = padded_crop(mask, item);
+namespace {
 
+// The contour of `image` (VTK coordinates spacing ∘ index) at `level`, then what masks and continuous
+// fields share: smoothing, decimation, the LPS mesh, and the checks that it is a closed,
+// outward-oriented 2-manifold.
+TriangleMesh surface_of(vtkImageData* image, double level, const ImageGeometry& geometry,
+                        const SurfaceOptions& options, const std::string& item) {
   auto contour = vtkSmartPointer<vtkFlyingEdges3D>::New();
   contour->SetInputData(image);
-  contour->SetValue(0, 0.5);
+  contour->SetValue(0, level);
   contour->ComputeNormalsOff();
   contour->ComputeGradientsOff();
   contour->ComputeScalarsOff();
   contour->Update();
   vtkSmartPointer<vtkPolyData> surface = contour->GetOutput();
-
   if (options.smoothing_iterations > 0) {
     auto smoother = vtkSmartPointer<vtkWindowedSincPolyDataFilter>::New();
     smoother->SetInputData(surface);
@@ -143,7 +146,7 @@ TriangleMesh extract_surface(const Mask& mask, const SurfaceOptions& options, co
     surface = decimate->GetOutput();
   }
 
-  TriangleMesh mesh = to_mesh(surface, mask.geometry);
+  TriangleMesh mesh = to_mesh(surface, geometry);
   // Drop vertices no triangle uses (decimation leaves some), keeping indices dense.
   std::vector<int> new_idx(mesh.vertices_mm.size(), -1);
   std::vector<std::array<double, 3>> used;
@@ -168,6 +171,47 @@ TriangleMesh extract_surface(const Mask& mask, const SurfaceOptions& options, co
     for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
   }
   return mesh;
+}
+
+}  // namespace
+
+TriangleMesh extract_surface(const Mask& mask, const SurfaceOptions& options, const std::string& item) {
+  options.check();
+  // Halfway between outside (0) and inside (1) voxel centres.
+  return surface_of(padded_crop(mask, item), 0.5, mask.geometry, options, item);
+}
+
+TriangleMesh extract_isosurface(const Volume& field, double level, const SurfaceOptions& options,
+                                const std::string& item) {
+  options.check();
+  const ImageGeometry& g = field.geometry;
+  require(g.n_voxels() > 0 && field.voxels.size() == g.n_voxels(), "", item, "empty field: no surface");
+  require(std::isfinite(level), "", item, "the contour level is not a finite number");
+  // One voxel of margin below the level on every side closes the surface at the image border.
+  auto image = vtkSmartPointer<vtkImageData>::New();
+  image->SetDimensions(static_cast<int>(g.size[0]) + 2, static_cast<int>(g.size[1]) + 2,
+                       static_cast<int>(g.size[2]) + 2);
+  image->SetSpacing(g.spacing_mm[0], g.spacing_mm[1], g.spacing_mm[2]);
+  image->SetOrigin(-g.spacing_mm[0], -g.spacing_mm[1], -g.spacing_mm[2]);
+  image->AllocateScalars(VTK_FLOAT, 1);
+  auto* out = static_cast<float*>(image->GetScalarPointer());
+  const auto outside = static_cast<float>(level - 1.0);
+  const std::size_t nx = g.size[0] + 2;
+  const std::size_t ny = g.size[1] + 2;
+  std::fill(out, out + nx * ny * (g.size[2] + 2), outside);
+  bool any_inside = false;
+  for (std::size_t k = 0; k < g.size[2]; ++k) {
+    for (std::size_t j = 0; j < g.size[1]; ++j) {
+      for (std::size_t i = 0; i < g.size[0]; ++i) {
+        const float value = field.voxels[g.linear_idx(i, j, k)];
+        require(std::isfinite(value), "", item, "the field has a value that is not a finite number");
+        any_inside = any_inside || value > level;
+        out[(i + 1) + nx * ((j + 1) + ny * (k + 1))] = value;
+      }
+    }
+  }
+  require(any_inside, "", item, "no voxel is above the contour level: there is no surface to extract");
+  return surface_of(image, level, g, options, item);
 }
 
 MeshTopology mesh_topology(const TriangleMesh& mesh) {

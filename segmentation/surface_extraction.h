@@ -40,6 +40,15 @@ struct SurfaceOptions {
 // produce; the check guards the contract with the centerline stage).
 TriangleMesh extract_surface(const Mask& mask, const SurfaceOptions& options, const std::string& item);
 
+// The surface {field = level} of a continuous image -- a distance map, a probability map, a
+// partial-volume image -- with the voxels above `level` inside, contoured by flying edges (linear
+// interpolation along voxel edges: sub-voxel accurate where the field is smooth, unlike a mask's
+// staircase) and finished as extract_surface does. An Error naming `item` when no voxel is above the
+// level, a value is not finite, or the surface is not a closed 2-manifold. The image border counts as
+// outside.
+TriangleMesh extract_isosurface(const Volume& field, double level, const SurfaceOptions& options,
+                                const std::string& item);
+
 // Edges and the Euler characteristic, to check a surface is a closed, consistently oriented 2-manifold.
 struct MeshTopology {
   std::size_t n_vertices = 0;  // vertices used by a triangle

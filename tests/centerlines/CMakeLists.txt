@@ -4,6 +4,6 @@ hepaflow_add_test(test_centerlines SOURCES test_centerlines.cpp test_centerlines
 # Against the phantom's truth networks: outlets, distance to the true centerline, radii (slow: makes a
 # phantom).
 if(TARGET hepaflow_phantom)
-  hepaflow_add_test(test_centerlines_phantom SOURCES test_centerlines_phantom.cpp
+  hepaflow_add_test(test_centerlines_phantom SOURCES test_centerlines_phantom.cpp truth_tubes.cpp
     LINKS hepaflow_centerlines hepaflow_phantom hepaflow_segmentation hepaflow_network LABELS centerlines)
 endif()

@@ -72,6 +72,7 @@ struct Accuracy {
   std::uint64_t seed = 1;              // PhantomOptions::seed
   std::size_t min_radius_points = 10;  // least number of points where the radius is compared
   double max_radius_error = 0.1;       // relative, at every compared point
+  bool exact_surface = false;          // the truth tubes' own surface instead of the truth mask's
 };
 
 void centerlines_match_truth(const std::string& tree_name, const Accuracy& accuracy) {
@@ -89,16 +90,18 @@ void centerlines_match_truth(const std::string& tree_name, const Accuracy& accur
   const double voxel_mm = phantom.voxel_size_mm.front();
   const Network truth = read_network(folder / "truth" / (tree_name + ".network.json"));
 
-  const TriangleMesh surface = test::truth_mask_surface(folder, tree_name);
+  const TriangleMesh surface = accuracy.exact_surface ? test::truth_tube_surface(truth, voxel_mm, tree_name)
+                                                      : test::truth_mask_surface(folder, tree_name);
 
   CenterlineOptions options;
   const Point3 inlet = truth.root().points.front().position;
   options.inlet = {inlet[0], inlet[1], inlet[2]};
   const CenterlineResult result = compute_centerlines(surface, options, tree_name + " surface");
   std::printf(
-      "measured: %s (size %.1f, seed %llu): %zu vessels, %zu true outlets; surface of %zu triangles, "
-      "%zu centerlines\n",
-      tree_name.c_str(), accuracy.size, static_cast<unsigned long long>(accuracy.seed), truth.vessels.size(),
+      "measured: %s (size %.1f, seed %llu, %s surface): %zu vessels, %zu true outlets; surface of %zu "
+      "triangles, %zu centerlines\n",
+      tree_name.c_str(), accuracy.size, static_cast<unsigned long long>(accuracy.seed),
+      accuracy.exact_surface ? "truth tubes'" : "truth mask's", truth.vessels.size(),
       truth.terminal_ids().size(), surface.triangles.size(), result.centerlines.size());
 
   // --- outlets ---------------------------------------------------------------------------------
@@ -237,6 +240,26 @@ TEST(CenterlinesPhantom, Seed2SmallPortalVeinMatchesTheTruth) {
 TEST(CenterlinesPhantom, Seed2AdultPortalVeinMatchesTheTruth) {
   centerlines_match_truth("portal_vein",
                           {.size = 1.0, .seed = 2, .min_radius_points = 500, .max_radius_error = 0.15});
+}
+
+// The same phantoms on the truth tubes' own surface (the zero set of their signed distance, contoured
+// without smoothing: truth_surface.h), which separates the centerline stage from the rasterised
+// mask's noise: every criterion of the issue, the radius held to the analytic tests' 5% (measured:
+// max 1.9-3.0%, mean 0.5-0.7%; mean distance to the true centerline 0.03-0.07 voxels).
+TEST(CenterlinesPhantom, ExactSurfaceAdultPortalVeinMatchesTheTruth) {
+  centerlines_match_truth(
+      "portal_vein",
+      {.size = 1.0, .min_radius_points = 500, .max_radius_error = 0.05, .exact_surface = true});
+}
+TEST(CenterlinesPhantom, ExactSurfaceAdultHepaticArteryMatchesTheTruth) {
+  centerlines_match_truth(
+      "hepatic_artery",
+      {.size = 1.0, .min_radius_points = 50, .max_radius_error = 0.05, .exact_surface = true});
+}
+TEST(CenterlinesPhantom, ExactSurfaceSeed2SmallPortalVeinMatchesTheTruth) {
+  centerlines_match_truth(
+      "portal_vein",
+      {.size = 0.8, .seed = 2, .min_radius_points = 100, .max_radius_error = 0.05, .exact_surface = true});
 }
 
 }  // namespace

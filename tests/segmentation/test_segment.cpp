@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <opencv2/imgcodecs.hpp>
@@ -287,6 +288,55 @@ void check_sphere_surface(bool mirrored) {
 TEST_F(SegmentTest, SphereSurfaceIsClosedManifoldOnTheAnalyticSphere) { check_sphere_surface(false); }
 
 TEST_F(SegmentTest, MirroredDirectionStillGivesOutwardNormals) { check_sphere_surface(true); }
+
+// A continuous field's level set is contoured by linear interpolation along voxel edges: on the signed
+// distance to a sphere (r = 9 mm, anisotropic 0.8-1.3 mm voxels, rotated axes) the vertices lie on the
+// sphere to within the interpolation error of |x| along an edge, h²/(8r) = 0.023 mm for h = 1.3 mm;
+// 0.05 mm bounds it. A staircase would be off by a quarter voxel. No voxel above the level, or a value
+// that is not finite, is an error naming the item.
+TEST_F(SegmentTest, IsosurfaceOfADistanceFieldLiesOnTheSphere) {
+  const Vec3 centre{12.0, -18.0, 31.0};
+  const double radius_mm = 9.0;
+  const ImageGeometry grid =
+      test::centred_grid({40, 36, 24}, {0.8, 0.9, 1.3}, test::rotated_direction(0.35, 0.5), centre);
+  Volume field;
+  field.geometry = grid;
+  for (std::size_t k = 0; k < grid.size[2]; ++k) {
+    for (std::size_t j = 0; j < grid.size[1]; ++j) {
+      for (std::size_t i = 0; i < grid.size[0]; ++i) {
+        const Vec3 x = grid.physical_from_index({double(i), double(j), double(k)});
+        field.voxels.push_back(static_cast<float>(radius_mm - test::distance(x, centre)));
+      }
+    }
+  }
+  SurfaceOptions exact;
+  exact.smoothing_iterations = 0;
+  const TriangleMesh mesh = extract_isosurface(field, 0.0, exact, "distance field");
+  const MeshTopology topology = mesh_topology(mesh);
+  EXPECT_TRUE(topology.closed_manifold());
+  EXPECT_EQ(topology.euler_characteristic, 2);
+  const SphereFit fit = distance_to_sphere(mesh, centre, radius_mm);
+  std::printf("measured: distance-field isosurface |distance| mean %.4f mm, max %.4f mm\n", fit.mean_abs_mm,
+              fit.max_abs_mm);
+  EXPECT_LT(fit.max_abs_mm, 0.05);
+  EXPECT_GT(enclosed_volume_mm3(mesh), 0.0) << "normals point out";
+
+  const auto expect_error = [&](const Volume& bad, const std::string& expected) {
+    try {
+      extract_isosurface(bad, 0.0, exact, "bad field");
+      ADD_FAILURE() << "no error for " << expected;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("bad field"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+    }
+  };
+  Volume below = field;
+  for (float& v : below.voxels) v = -1.0F;
+  expect_error(below, "no voxel is above");
+  Volume not_finite = field;
+  not_finite.voxels[7] = std::numeric_limits<float>::quiet_NaN();
+  expect_error(not_finite, "not a finite number");
+}
 
 TEST_F(SegmentTest, SurfaceOfMaskTouchingTheBorderIsClosed) {
   ImageGeometry grid;
