@@ -196,8 +196,10 @@ void read_options(const toml::table& table, Options& options, const std::filesys
         if (!known.empty()) known += ", ";
         known += name;
       }
-      throw Error(file, section.empty() ? key : section + "." + key,
-                  "unknown key (known keys: " + known + ")");
+      std::string item = section;
+      if (!item.empty()) item += '.';
+      item += key;
+      throw Error(file, item, "unknown key (known keys: " + known + ")");
     }
   }
 }

@@ -80,7 +80,7 @@ std::optional<std::string> space_tag(const std::string& text) {
 // (or "solid" line), OBJ/OFF comment lines, PLY header comments, the second line of a legacy VTK file.
 std::optional<std::string> declared_space_in_header(const std::filesystem::path& file,
                                                     const std::string& extension) {
-  const std::string head = file_head(file, 64 * 1024);
+  const std::string head = file_head(file, std::size_t{64} * 1024);
   if (extension == ".stl") {
     std::string header = head.substr(0, 80);
     header.resize(std::min(header.size(), header.find('\n')));

@@ -77,7 +77,7 @@ void run_impedance(const ImpedanceOptions& options) {
   table.header = {"omega_rad_per_s", "re_Z", "im_Z"};
   for (std::size_t k = 0; k < n_omega; ++k) table.rows.push_back({omega[k], z[k].real(), z[k].imag()});
   std::vector<std::string> z_comments = comments;
-  z_comments.push_back(
+  z_comments.emplace_back(
       "input impedance Z(omega_k), omega_k = 2*pi*k/T: omega in rad/s, re_Z and im_Z in dyn*s/cm^5");
   if (options.output.empty()) {
     for (const std::string& line : z_comments) std::printf("# %s\n", line.c_str());
@@ -94,7 +94,7 @@ void run_impedance(const ImpedanceOptions& options) {
     ir.header = {"t_s", "z_dyn_per_cm5"};
     for (std::size_t j = 0; j < response.size(); ++j) ir.rows.push_back({j * dt_s, response[j]});
     std::vector<std::string> ir_comments = comments;
-    ir_comments.push_back(
+    ir_comments.emplace_back(
         "impulse response z(t_j), t_j = j*T/N: t in s, z in dyn*s/cm^5 per s = dyn/cm^5; "
         "p_n = dt * sum_j z_j q_(n-j), dt = T/N");
     write_csv(options.impulse_response, ir, ir_comments);

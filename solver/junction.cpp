@@ -8,7 +8,7 @@
 
 namespace hepaflow::solver {
 
-Junction::Junction(VesselModel* parent, std::vector<VesselModel*> daughters) {
+Junction::Junction(VesselModel* parent, const std::vector<VesselModel*>& daughters) {
   branches_.push_back({parent, parent->n_points - 1, 1.0, 0.0, 0.0});
   for (VesselModel* d : daughters) branches_.push_back({d, 0, -1.0, 0.0, 0.0});
 }

@@ -16,7 +16,7 @@ namespace hepaflow::solver {
 class Junction {
  public:
   // `parent` ends at the junction; `daughters` start there.
-  Junction(VesselModel* parent, std::vector<VesselModel*> daughters);
+  Junction(VesselModel* parent, const std::vector<VesselModel*>& daughters);
 
   // Sets the end points at the new level. An Error naming the junction (its parent vessel) and t_s if
   // Newton does not converge within `max_iterations`.

@@ -17,7 +17,9 @@ std::map<int, P> read_overrides(const toml::table& root, const std::string& key,
   std::map<int, P> overrides;
   const toml::table& section = toml_section(root, key, file);
   for (const auto& [id_text, value] : section) {
-    const std::string item = key + "." + id_text;
+    std::string item = key;
+    item += '.';
+    item += id_text;
     int id = -1;
     try {
       std::size_t used = 0;

@@ -70,7 +70,7 @@ std::filesystem::path write_result_vtp(const std::filesystem::path& folder, cons
   polydata->GetPointData()->AddArray(flow);
   polydata->GetPointData()->AddArray(wss);
   polydata->GetCellData()->AddArray(vessel_id);
-  const std::filesystem::path file = folder / "results.vtp";
+  std::filesystem::path file = folder / "results.vtp";
   write_vtp(file, polydata, length_unit_name(network.length_unit));
   return file;
 }

@@ -49,7 +49,7 @@ SimulationResult solve(const SolveOptions& options) {
   SimulationOptions sim;
   sim.naive_convolution = options.naive_convolution;
   sim.record_point_means = options.vtp;
-  const SimulationResult result = simulate(network, params, inflow, sim);
+  SimulationResult result = simulate(network, params, inflow, sim);
 
   std::vector<std::filesystem::path> written =
       write_result_tables(options.output, network, result, options.max_rows);
