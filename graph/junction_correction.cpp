@@ -139,18 +139,27 @@ std::vector<JunctionShift> correct_junctions(Network& network, const JunctionCor
       axes.push_back(fit_axis(points, axis_begin_idx, axis_end_idx, axis_begin_idx));
     }
     ostia_centre /= static_cast<double>(parent.children.size());
-    // The parent's own axis, over a stretch of axis_window_radii ending half a radius before the raw
-    // junction: there the centerlines have already begun to part (the raw junction is where they were
-    // last within divergence_fraction of a radius), and the trunk's last points bend towards one
-    // daughter, which would tilt a tangent taken at the raw junction itself.
+    // The parent's own axis, over a stretch of axis_window_radii ending one radius before the raw
+    // junction. Within a radius of the junction the parent's inscribed spheres reach into the
+    // daughters' openings, and the centerline there is the bulb's medial line, not the trunk's axis:
+    // it bends towards the daughter it leads to (the raw junction is where the lines were last within
+    // divergence_fraction of a radius, on Voronoi centerlines 0.5 +- 0.4 daughter radii before the
+    // branch point). A tangent tilted by that bend moves the junction along the parent, where it
+    // sets the lengths: ending the window half a radius before the raw junction left the corrected
+    // junctions of tests/graph/test_graph_pipeline_phantom.cpp up to 0.95 daughter radii from the
+    // branch points (mean 0.18), one radius before up to 0.72 (0.65, mean 0.17, with the prior
+    // weight below); on the truth's own points, which have no bulb, it changes nothing that matters
+    // (test_graph_phantom.cpp: 0.31 daughter radii at worst either way).
+    constexpr double kParentAxisGapRadii = 1.0;
     const std::vector<double> parent_arc = cumulative_arc_length(parent.points);
     const double parent_radius = parent.points.back().radius;
     const std::size_t parent_last_idx = parent.points.size() - 1;
-    const std::size_t parent_axis_end_idx =
-        std::max<std::size_t>(1, index_at_arc(parent_arc, parent_arc.back() - 0.5 * parent_radius));
+    const std::size_t parent_axis_end_idx = std::max<std::size_t>(
+        1, index_at_arc(parent_arc, parent_arc.back() - kParentAxisGapRadii * parent_radius));
     const std::size_t parent_axis_begin_idx = std::min(
         parent_axis_end_idx - 1,
-        index_at_arc(parent_arc, parent_arc.back() - (0.5 + options.axis_window_radii) * parent_radius));
+        index_at_arc(parent_arc,
+                     parent_arc.back() - (kParentAxisGapRadii + options.axis_window_radii) * parent_radius));
     const AxisLine parent_axis =
         fit_axis(parent.points, parent_axis_begin_idx, std::min(parent_axis_end_idx, parent_last_idx),
                  std::min(parent_axis_end_idx, parent_last_idx));
@@ -159,8 +168,14 @@ std::vector<JunctionShift> correct_junctions(Network& network, const JunctionCor
     // The branch point: where the parent's and the daughters' axes meet. The prior weight is small
     // against the axes' (each contributes sin^2 of its angle to the others, ~0.1-1 at the branching
     // angles of real trees): it decides only along directions the axes leave undetermined, the
-    // axis of a narrow fork of near-parallel vessels, where the ostia's centre is the best guess.
-    constexpr double kPriorWeight = 0.05;
+    // axis of a narrow fork of near-parallel vessels (under ~6 degrees apart), where the ostia's
+    // centre is the best guess. It must be small because that centre lies about a daughter radius
+    // downstream of the branch point: a weight w against axes of total weight A pulls the junction
+    // w/A of the way there. At 0.05 the corrected junctions lay on average 0.09 daughter radii
+    // downstream of the branch points on the phantom's Voronoi centerlines, and at 0.01 their mean
+    // distance from the branch points on the truth's own points falls from 0.09 to 0.05 radii
+    // (worst 0.31 to 0.24).
+    constexpr double kPriorWeight = 0.01;
     Eigen::Vector3d junction = nearest_to_axes(axes, ostia_centre, kPriorWeight);
     // The branch point lies upstream of every ostium, on its daughter's axis; when the axes say
     // otherwise (a daughter bending sharply past its ostium) the ostia's centre is kept.

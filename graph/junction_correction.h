@@ -10,8 +10,9 @@
 //      its siblings (|O_d - e(O_d)| > f·r_e for every sibling e, e(p) the nearest point of e); what
 //      lies before it is shared lumen, not the daughter's own;
 //   2. each daughter's axis is the least-squares line through its points from O_d over
-//      axis_window_radii of its radius, the parent's through its last axis_window_radii of its
-//      radius before the raw junction;
+//      axis_window_radii of its radius, the parent's over axis_window_radii of its radius ending one
+//      radius before the raw junction (nearer, its centerline is the bulb's medial line, bent towards
+//      a daughter);
 //   3. the corrected junction J is the point nearest to all these axes,
 //        J = argmin_x sum_i |(I - t_i t_i^T)(x - c_i)|^2 + w |x - C|^2,
 //      c_i a point and t_i the direction of axis i, C = mean_d O_d the centre of the ostia and w a
@@ -38,14 +39,15 @@
 // junctions, where the vessels' axes meet, tell the two apart: the daughters' axes of both meet at the
 // one branch point, so the corrected junctions lie together, while a real vessel separates them by its
 // length. A corrected junction is determined to about half a daughter radius (the shared lumen of a
-// junction is a region a radius long; measured up to 0.5 radii on the phantom's own points,
-// tests/graph/test_graph_phantom.cpp), so two estimates of one branch point lie within about one
+// junction is a region a radius long; measured up to 0.24 radii on the phantom's own points,
+// tests/graph/test_graph_phantom.cpp, and up to 0.65 on its Voronoi centerlines,
+// tests/graph/test_graph_pipeline_phantom.cpp), so two estimates of one branch point lie within about one
 // radius of each other: a vessel whose corrected junctions are closer than min_separation_radii of its
 // own radius is not resolved as a vessel, and its daughters leave its parent's junction. The merged
 // junction is corrected again from the centerlines as traced, with all its daughters' axes. Measured
 // on the phantom's Voronoi centerlines (tests/graph/test_graph_pipeline_phantom.cpp, size 0.8): the
-// root trifurcations of seeds 2 and 3 traced as two bifurcations have their corrected junctions 0.62
-// and 0.50 radii apart, while the real vessels between junctions keep 3.1 radii or more (2.9 on the
+// root trifurcations of seeds 2 and 3 traced as two bifurcations have their corrected junctions 0.38
+// and 0.48 radii apart, while the real vessels between junctions keep 3.3 radii or more (3.0 on the
 // truth's own points); the phantom grows no vessel shorter than 2 radii.
 //
 // A daughter that runs inside its siblings for more than max_daughter_fraction of its length (a
@@ -68,7 +70,7 @@ struct JunctionCorrectionOptions {
   // A daughter gives at most this fraction of its length to the parent.
   double max_daughter_fraction = 0.5;
   // The axes that meet at the branch point are fitted over this many radii: a daughter's from its
-  // ostium on, the parent's up to where the centerlines diverged.
+  // ostium on, the parent's up to one radius before where the centerlines diverged.
   double axis_window_radii = 3.0;
   // A vessel between two junctions whose corrected positions are closer than this many of its radii
   // is no vessel: the two are one junction (0: never merge). 1: two estimates of one branch point, each

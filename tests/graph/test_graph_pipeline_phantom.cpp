@@ -154,7 +154,8 @@ void graph_matches_truth(const Case& c) {
   const std::vector<int> match = test::match_by_midpoint(built, truth);
   EXPECT_TRUE(test::matches_are_distinct(match)) << label << ": a truth vessel matched twice";
 
-  // Truth junctions with a daughter shorter than 4 of its own radii (see the length check below).
+  // Truth junctions with a daughter shorter than 4 of its own radii, flagged in the table (where the
+  // junction correction has least of the daughter's own axis to fit; see the length check below).
   std::vector<bool> at_short_daughter_junction(truth.vessels.size(), false);
   for (const Vessel& t : truth.vessels) {
     for (int child : t.children) {
@@ -219,17 +220,16 @@ void graph_matches_truth(const Case& c) {
     // (the rule of test_graph_phantom.cpp, where the junctions come from the truth's own points: a
     // corrected junction is determined to about half a daughter radius, the shared lumen of a junction
     // being a region a radius long, which is 10% only from 5 radii on). It is counted and printed.
-    // On the Voronoi centerlines each corrected junction is placed to within about half a radius too,
-    // but a vessel between two junctions has two such ends, and the errors add: measured over five
-    // phantoms (seeds 1-3, sizes 0.8 and 1), up to 0.81 radii on vessels 4-8 radii long, i.e. 10-16%.
-    // The check holds each length to the larger of 10% and one radius. Except at junctions with a
-    // daughter shorter than 4 of its radii: the centerlines of such a daughter end before or just
-    // past where it leaves its sibling's lumen, so little of its own axis is left to fit
-    // (JunctionCorrectionOptions::axis_window_radii), and the junction lands up to 1.6 daughter radii
-    // from the branch point (measured on earlier phantoms: a 33-degree fork with a daughter of 3.6
-    // radii; a fork of two daughters of 3.2-3.3 radii). Those vessels -- the parent and the
-    // daughters -- are held to 1.5 radii, a known limit of the junction correction on these
-    // centerlines.
+    // On the Voronoi centerlines a vessel between two junctions has two corrected ends, whose errors
+    // add. Measured over the five phantoms below (seeds 1-3, sizes 0.8 and 1), with the parent's axis
+    // fitted from one radius before the raw junction (junction_correction.cpp): corrected junctions
+    // up to 0.65 daughter radii from the branch points (mean 0.17), lengths up to 0.59 radii off,
+    // and where a length is off by more than 10% by at most 0.51 radii (vessels 4-4.5 radii long,
+    // two of them 0.01 radii outside the rule; 0.81 radii and 3 per case before that
+    // change). Junctions with a daughter shorter than 4 of its radii (flagged in the table), where
+    // little of the daughter's own axis is left to fit past its ostium, are no longer the worst:
+    // 0.41 radii at most. The check holds each length to the larger of 10% and 0.75 radii: the
+    // measured 0.51 and a quarter radius of margin (no longer 1 radius, and 1.5 at those junctions).
     const double length_error = std::abs(v.length - length_ref);
     const double length_bound = is_short ? 0.5 * r_true : 0.1 * length_ref;
     if (length_error > length_bound) ++tally.n_length_outside_rule;
@@ -243,9 +243,7 @@ void graph_matches_truth(const Case& c) {
     if (std::abs(v.length - t.length) > (is_short_in_truth ? 0.5 * r_true : 0.1 * t.length)) {
       ++tally.n_length_outside_rule_whole_truth;
     }
-    EXPECT_LE(length_error,
-              std::max(0.1 * length_ref,
-                       at_short_daughter_junction[static_cast<std::size_t>(t.id)] ? 1.5 * r_true : r_true))
+    EXPECT_LE(length_error, std::max(0.1 * length_ref, 0.75 * r_true))
         << label << ": vessel " << v.id << " (truth " << t.id << ") length " << v.length << ", truth "
         << length_ref << " to where the centerlines end, radius " << r_true;
 
@@ -294,8 +292,8 @@ TEST(GraphPipelinePhantom, AdultHepaticArtery) {
 // phantom now keeps a daughter's end clear of its siblings). Seed 3's root trifurcation is traced as
 // two bifurcations (its third daughter's centerline leaves the trunk's spheres more than
 // junction_merge_radii after the first, tree_builder.h), and is one junction again: the two corrected
-// junctions lie 0.5 radii apart and are merged (JunctionCorrectionOptions::min_separation_radii; seed
-// 2's root likewise, 0.4 radii).
+// junctions lie 0.48 radii apart and are merged (JunctionCorrectionOptions::min_separation_radii; seed
+// 2's root likewise, 0.38 radii).
 TEST(GraphPipelinePhantom, Seed2PortalVein) {
   graph_matches_truth({.size = 0.8, .seed = 2, .tree = "portal_vein"});
 }
