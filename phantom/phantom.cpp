@@ -43,7 +43,7 @@ Network grow_with_retries(TreeSpec spec, const Anatomy& anatomy, const TubeIndex
   constexpr int kAttempts = 40;
   constexpr int kRounds = 2;
   std::string failure;
-  Progress progress("phantom: grow " + spec.name, kRounds * kAttempts);
+  Progress progress("phantom: grow " + spec.name, static_cast<std::size_t>(kRounds) * kAttempts);
   const Eigen::Vector3d base_inlet = spec.inlet_mm;
   const double strict_terminal_mm = spec.max_terminal_radius_mm;
   for (int attempt = 0; attempt < kRounds * kAttempts; ++attempt) {
@@ -90,7 +90,7 @@ Eigen::Vector3d inlet_seed(const Network& tree) {
   double s_mm = 0.0;
   for (std::size_t k = 1; k < root.points.size(); ++k) {
     const Eigen::Vector3d a(root.points[k - 1].position.data());
-    const Eigen::Vector3d b(root.points[k].position.data());
+    Eigen::Vector3d b(root.points[k].position.data());
     s_mm += (b - a).norm();
     if (s_mm >= wanted_mm) return b;
   }
@@ -270,7 +270,8 @@ PhantomSummary make_phantom(const PhantomOptions& options, const std::filesystem
             liver_seed = p;
           }
           const int stride = options.tissue_stride;
-          if (i % stride == 0 && j % stride == 0 && k % stride == 0) tissue_points.push_back(p.cast<float>());
+          if (i % stride == 0 && j % stride == 0 && k % stride == 0)
+            tissue_points.emplace_back(p.cast<float>());
         }
       }
       progress.advance();

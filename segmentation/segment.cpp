@@ -84,7 +84,10 @@ StructureSpec read_structure_table(const toml::value& node, const std::filesyste
   static const std::set<std::string> kKeys = {"name",       "window",     "label",      "seeds",
                                               "roi_min_mm", "roi_max_mm", "cut_planes", "half_maximum"};
   for (const auto& [key, value] : table) {
-    require(kKeys.count(key) > 0, file, item + "." + key,
+    std::string key_item = item;
+    key_item += '.';
+    key_item += key;
+    require(kKeys.count(key) > 0, file, key_item,
             "unknown key (known keys: cut_planes, half_maximum, label, name, roi_max_mm, roi_min_mm, seeds, "
             "window)");
   }

@@ -21,8 +21,10 @@ void reject_unknown_keys(const toml::table& table, const std::set<std::string>& 
                          const std::filesystem::path& file, const std::string& section) {
   for (const auto& [key, value] : table) {
     if (known.count(key) == 0) {
-      throw Error(file, section.empty() ? key : section + "." + key,
-                  "unknown key (known: " + list_of(known) + ")");
+      std::string item = section;
+      if (!item.empty()) item += '.';
+      item += key;
+      throw Error(file, item, "unknown key (known: " + list_of(known) + ")");
     }
   }
 }
@@ -79,8 +81,12 @@ void read_entry_point(CaseFile& c, const toml::table& input) {
                                    : EntryPoint::kNetworks;
   require(value.is_table(), c.file, "input." + key, "must be a table {network = \"file\", ...}");
   for (const auto& [network, path] : value.as_table()) {
-    require(path.is_string(), c.file, "input." + key + "." + network, "must be a file path");
-    c.per_network[network] = existing_path(path.as_string().str, c, "input." + key + "." + network);
+    std::string item = "input.";
+    item += key;
+    item += '.';
+    item += network;
+    require(path.is_string(), c.file, item, "must be a file path");
+    c.per_network[network] = existing_path(path.as_string().str, c, item);
   }
 }
 
@@ -176,17 +182,20 @@ CaseFile read_case_file(const std::filesystem::path& file) {
               "give both height_cm and weight_kg, or neither");
       for (const auto& [key, value] : table) {
         if (key == "name" || key == "height_cm" || key == "weight_kg") continue;
+        std::string key_item = item;
+        key_item += '.';
+        key_item += key;
         require(
-            network_set.count(key) > 0, file, item + "." + key,
+            network_set.count(key) > 0, file, key_item,
             "unknown key (expected name, height_cm, weight_kg or a network: " + list_of(network_set) + ")");
-        require(value.is_table(), file, item + "." + key, "must be a table {params = ..., inflow = ...}");
-        reject_unknown_keys(value.as_table(), {"params", "inflow", "period_s"}, file, item + "." + key);
+        require(value.is_table(), file, key_item, "must be a table {params = ..., inflow = ...}");
+        reject_unknown_keys(value.as_table(), {"params", "inflow", "period_s"}, file, key_item);
         ScenarioNetwork sn;
-        sn.params = existing_path(string_at(value.as_table(), "params", file, item + "." + key), c,
-                                  item + "." + key + ".params");
-        sn.inflow = existing_path(string_at(value.as_table(), "inflow", file, item + "." + key), c,
-                                  item + "." + key + ".inflow");
-        sn.period_s = optional_number(value.as_table(), "period_s", file, item + "." + key);
+        sn.params =
+            existing_path(string_at(value.as_table(), "params", file, key_item), c, key_item + ".params");
+        sn.inflow =
+            existing_path(string_at(value.as_table(), "inflow", file, key_item), c, key_item + ".inflow");
+        sn.period_s = optional_number(value.as_table(), "period_s", file, key_item);
         scenario.networks[key] = sn;
       }
       require(!scenario.networks.empty(), file, item, "names no network to solve");

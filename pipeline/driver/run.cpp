@@ -66,7 +66,7 @@ class Planner {
   // network per patient scenario.
   fs::path scenario_network(const Scenario& scenario, const std::string& network) {
     if (!scenario.height_cm) return base_network(network);
-    const fs::path scaled = ws_ / "graph" / scenario.name / (network + ".network.json");
+    fs::path scaled = ws_ / "graph" / scenario.name / (network + ".network.json");
     if (scaled_.insert(scaled.string()).second) {
       tasks_.push_back(scaled_network_task(c_, scenario, network, base_network(network), scaled));
     }

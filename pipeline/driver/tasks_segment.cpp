@@ -14,8 +14,13 @@ StageTask segment_task(const CaseFile& c, std::filesystem::path& tissue) {
   std::set<std::string> structures;
   for (const auto& structure : options.structures) structures.insert(structure.name);
   for (const std::string& network : c.network_names) {
-    require(structures.count(network) > 0, c.file, "segment.structures",
-            "no structure named '" + network + "' for network '" + network + "'");
+    if (structures.count(network) > 0) continue;
+    std::string problem = "no structure named '";
+    problem += network;
+    problem += "' for network '";
+    problem += network;
+    problem += '\'';
+    throw Error(c.file, "segment.structures", problem);
   }
   tissue = options.tissue.empty() ? std::filesystem::path() : options.output / "tissue.ply";
   StageTask task;
