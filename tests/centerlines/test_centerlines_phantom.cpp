@@ -7,7 +7,6 @@
 //   - the mean distance from the centerline points to the true centerline is below half a voxel;
 //   - the radius is within 10% of the truth on vessels at least 3 voxels across.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -77,18 +76,11 @@ struct Accuracy {
 
 void centerlines_match_truth(const std::string& tree_name, const Accuracy& accuracy) {
   Progress::set_quiet(true);
-  // One folder per test process and case: ctest runs the cases of this file side by side.
-  const fs::path folder =
-      fs::temp_directory_path() /
-      ("hepaflow_test_centerlines_phantom_" + std::to_string(::getpid()) + "_" + tree_name + "_" +
-       std::to_string(accuracy.size) + "_" + std::to_string(accuracy.seed));
-  fs::remove_all(folder);
-  PhantomOptions phantom;
-  phantom.size = accuracy.size;
-  phantom.seed = accuracy.seed;
-  make_phantom(phantom, folder);
-  const double voxel_mm = phantom.voxel_size_mm.front();
-  const Network truth = read_network(folder / "truth" / (tree_name + ".network.json"));
+  const test::TestPhantom phantom =
+      test::make_test_phantom("test_centerlines_phantom", accuracy.size, accuracy.seed, tree_name);
+  const fs::path& folder = phantom.folder;
+  const double voxel_mm = phantom.voxel_mm;
+  const Network& truth = phantom.truth;
 
   const TriangleMesh surface = accuracy.exact_surface ? test::truth_tube_surface(truth, voxel_mm, tree_name)
                                                       : test::truth_mask_surface(folder, tree_name);

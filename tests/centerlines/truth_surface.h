@@ -3,15 +3,42 @@
 // smoothing, segmentation/surface_extraction.h), and the exact surface of the truth tubes.
 #pragma once
 
+#include <unistd.h>
+
 #include <cstdint>
 #include <filesystem>
 #include <string>
 
+#include "graph/network.h"
+#include "phantom/phantom.h"
 #include "segmentation/surface_extraction.h"
 #include "segmentation/volume_io.h"
 #include "tests/centerlines/truth_tubes.h"
 
 namespace hepaflow::test {
+
+// A phantom made for a test in a folder of its own: ctest runs a file's cases side by side, one process
+// each, so the folder is named by the test, the process and the case. The caller removes it.
+struct TestPhantom {
+  std::filesystem::path folder;  // what make_phantom wrote
+  double voxel_mm = 0.0;         // the (isotropic) voxel size
+  Network truth;                 // the truth network of `tree`
+};
+inline TestPhantom make_test_phantom(const std::string& test_name, double size, std::uint64_t seed,
+                                     const std::string& tree) {
+  TestPhantom phantom;
+  phantom.folder = std::filesystem::temp_directory_path() /
+                   ("hepaflow_" + test_name + "_" + std::to_string(::getpid()) + "_" + tree + "_" +
+                    std::to_string(size) + "_" + std::to_string(seed));
+  std::filesystem::remove_all(phantom.folder);
+  PhantomOptions options;
+  options.size = size;
+  options.seed = seed;
+  make_phantom(options, phantom.folder);
+  phantom.voxel_mm = options.voxel_size_mm.front();
+  phantom.truth = read_network(phantom.folder / "truth" / (tree + ".network.json"));
+  return phantom;
+}
 
 // `phantom_folder` is what make_phantom wrote; `tree` is "portal_vein" or "hepatic_artery".
 inline TriangleMesh truth_mask_surface(const std::filesystem::path& phantom_folder, const std::string& tree) {

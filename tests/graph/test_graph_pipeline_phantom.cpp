@@ -12,7 +12,6 @@
 // stage is given (their ends, their radii), the test says so at the check and holds the graph stage
 // to what it can be held to; the criteria are printed for every vessel all the same.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -83,17 +82,11 @@ void graph_matches_truth(const Case& c) {
   Progress::set_quiet(true);
   const std::string label =
       c.tree + " (size " + std::to_string(c.size).substr(0, 3) + ", seed " + std::to_string(c.seed) + ")";
-  // One folder per test process and case: ctest runs the cases of this file side by side.
-  const fs::path folder = fs::temp_directory_path() /
-                          ("hepaflow_test_graph_pipeline_phantom_" + std::to_string(::getpid()) + "_" +
-                           c.tree + "_" + std::to_string(c.size) + "_" + std::to_string(c.seed));
-  fs::remove_all(folder);
-  PhantomOptions phantom;
-  phantom.size = c.size;
-  phantom.seed = c.seed;
-  make_phantom(phantom, folder);
-  const double voxel_mm = phantom.voxel_size_mm.front();
-  const Network truth = read_network(folder / "truth" / (c.tree + ".network.json"));
+  const test::TestPhantom phantom =
+      test::make_test_phantom("test_graph_pipeline_phantom", c.size, c.seed, c.tree);
+  const fs::path& folder = phantom.folder;
+  const double voxel_mm = phantom.voxel_mm;
+  const Network& truth = phantom.truth;
   const std::vector<CenterlinePolyline> paths = pipeline_centerlines(folder, truth, c.tree);
   fs::remove_all(folder);
 
