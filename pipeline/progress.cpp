@@ -28,6 +28,11 @@ Progress::~Progress() { finish(); }
 
 void Progress::set_quiet(bool quiet) { g_quiet = quiet; }
 
+void Progress::note(const std::string& line) {
+  if (g_quiet) return;
+  std::fprintf(stderr, "%s\n", line.c_str());
+}
+
 void Progress::advance(std::size_t n_done) {
   n_done_ = std::min(n_steps_, n_done_ + n_done);
   draw();

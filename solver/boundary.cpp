@@ -33,8 +33,7 @@ double outgoing_invariant(const VesselModel& v, OutletEnd end, double dt, double
              std::string(end == OutletEnd::kOutlet ? "outlet" : "inlet"));
   const double lambda = end == OutletEnd::kOutlet ? u + c : -(u - c);  // speed towards the end, > 0
   const double xi = lambda * dt / v.dx_cm;
-  if (!(xi <= 1.0))
-    fail(v, t_s, "CFL condition violated at a boundary (Courant number " + std::to_string(xi) + ")");
+  if (!(xi <= 1.0)) throw CflViolation{v.id, t_s, lambda, v.dx_cm / dt};
   const double af = a + xi * (v.area[k] - a);
   const double qf = q + xi * (v.flow[k] - q);
   const double sign = end == OutletEnd::kOutlet ? 1.0 : -1.0;
@@ -85,6 +84,15 @@ double apply_affine_outlet(VesselModel& v, double pa, double pb, double w1, doub
     }
   }
   fail(v, t_s, "the outlet condition did not converge");
+}
+
+void conserve_end_volumes(VesselModel& v, double dt) {
+  const int n = v.n_points;
+  const double r = 2.0 * dt / v.dx_cm;
+  const double inlet_flow = 0.5 * (v.flow[0] + v.flow_next[0]);
+  const double outlet_flow = 0.5 * (v.flow[n - 1] + v.flow_next[n - 1]);
+  v.area_next[0] = v.area[0] - r * (v.flow_half[0] - inlet_flow);
+  v.area_next[n - 1] = v.area[n - 1] - r * (outlet_flow - v.flow_half[n - 2]);
 }
 
 }  // namespace hepaflow::solver

@@ -49,6 +49,12 @@ double InflowWaveform::operator()(double t_s) const {
   return (1.0 - w) * q_[i] + w * q_[i + 1];
 }
 
+double InflowWaveform::peak_magnitude() const {
+  double peak = 0.0;
+  for (double q : q_) peak = std::max(peak, std::abs(q));
+  return peak;
+}
+
 double InflowWaveform::mean() const {
   double volume = 0.0;
   for (std::size_t i = 0; i + 1 < t_s_.size(); ++i)

@@ -22,6 +22,8 @@ class InflowWaveform {
   double operator()(double t_s) const;
   // The exact mean over one period of the piecewise-linear waveform, cm^3/s.
   double mean() const;
+  // The largest |q| over the period, cm^3/s (a sample's: the waveform is piecewise linear).
+  double peak_magnitude() const;
   double period_s() const { return period_s_; }
 
  private:

@@ -56,6 +56,16 @@ inline double law_phi(WallLaw law, double g, double rho, double area) {
 
 enum class OutletEnd { kInlet, kOutlet };
 
+// Thrown inside a run when a point's characteristic speed exceeds Δx/Δt; simulate() catches it and
+// restarts with a Δt small enough for the speed met (solver/simulation.h), so it never leaves the
+// solver.
+struct CflViolation {
+  int vessel_id = 0;
+  double t_s = 0.0;
+  double speed_cm_per_s = 0.0;  // |u| + c met
+  double limit_cm_per_s = 0.0;  // Δx/Δt
+};
+
 struct VesselModel {
   int id = 0;
   WallLaw law = WallLaw::kOlufsen;

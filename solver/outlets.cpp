@@ -2,21 +2,57 @@
 
 #include <numeric>
 
-#include "solver/structured_tree.h"
-
 namespace hepaflow::solver {
+
+StructuredTreeParameters structured_tree_of(const OutletParameters& p, const SolverParameters& all,
+                                            double r_out_cm) {
+  StructuredTreeParameters tree;
+  tree.root_radius_cm = r_out_cm;
+  tree.alpha = p.alpha;
+  tree.beta = p.beta;
+  tree.lrr = p.lrr;
+  tree.r_min_cm = p.r_min_cm;
+  tree.ks1 = p.ks1_g_per_cm_s2;
+  tree.ks2 = p.ks2_per_cm;
+  tree.ks3 = p.ks3_g_per_cm_s2;
+  tree.rho = all.blood.density_g_per_cm3;
+  tree.mu = all.blood.viscosity_g_per_cm_s;
+  tree.period_s = all.flow.period_s;
+  return tree;
+}
+
+double outlet_steady_resistance(const OutletParameters& p, const SolverParameters& all, double r_out_cm) {
+  switch (p.kind) {
+    case OutletKind::kResistance:
+      return p.resistance_dyn_s_per_cm5;
+    case OutletKind::kRcr:
+      return p.r1_dyn_s_per_cm5 + p.r2_dyn_s_per_cm5;
+    case OutletKind::kStructuredTree: {
+      const StructuredTreeParameters tree = structured_tree_of(p, all, r_out_cm);
+      tree.check();
+      return structured_tree_impedance(tree, {0.0}).front().real();
+    }
+  }
+  return 0.0;
+}
+
+double outlet_reference_pressure(const OutletParameters& p, const SolverParameters& all) {
+  if (p.kind == OutletKind::kStructuredTree)
+    return (p.p_ref_mmHg ? *p.p_ref_mmHg : all.wall.p0_mmHg) * kDynPerCm2PerMmHg;
+  return p.p_venous_mmHg * kDynPerCm2PerMmHg;
+}
 
 Outlet::Outlet(const OutletParameters& p, const SolverParameters& all, double r_out_cm, double dt_s,
                int n_steps_per_period, double q_initial, bool naive_convolution)
     : kind_(p.kind), dt_(dt_s) {
   switch (kind_) {
     case OutletKind::kResistance:
-      p_ref_ = p.p_venous_mmHg * kDynPerCm2PerMmHg;
+      p_ref_ = outlet_reference_pressure(p, all);
       r_ = p.resistance_dyn_s_per_cm5;
       steady_resistance_ = r_;
       break;
     case OutletKind::kRcr:
-      p_ref_ = p.p_venous_mmHg * kDynPerCm2PerMmHg;
+      p_ref_ = outlet_reference_pressure(p, all);
       r_ = p.r1_dyn_s_per_cm5;
       r2_ = p.r2_dyn_s_per_cm5;
       c_ = p.c_cm5_per_dyn;
@@ -25,19 +61,8 @@ Outlet::Outlet(const OutletParameters& p, const SolverParameters& all, double r_
       q_last_ = q_initial;
       break;
     case OutletKind::kStructuredTree: {
-      p_ref_ = (p.p_ref_mmHg ? *p.p_ref_mmHg : all.wall.p0_mmHg) * kDynPerCm2PerMmHg;
-      StructuredTreeParameters tree;
-      tree.root_radius_cm = r_out_cm;
-      tree.alpha = p.alpha;
-      tree.beta = p.beta;
-      tree.lrr = p.lrr;
-      tree.r_min_cm = p.r_min_cm;
-      tree.ks1 = p.ks1_g_per_cm_s2;
-      tree.ks2 = p.ks2_per_cm;
-      tree.ks3 = p.ks3_g_per_cm_s2;
-      tree.rho = all.blood.density_g_per_cm3;
-      tree.mu = all.blood.viscosity_g_per_cm_s;
-      tree.period_s = all.flow.period_s;
+      p_ref_ = outlet_reference_pressure(p, all);
+      const StructuredTreeParameters tree = structured_tree_of(p, all, r_out_cm);
       tree.check();
       z_ = structured_tree_impulse_response(tree, n_steps_per_period);
       steady_resistance_ = dt_s * std::accumulate(z_.begin(), z_.end(), 0.0);

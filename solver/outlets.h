@@ -12,8 +12,18 @@
 
 #include "solver/outlet_convolution.h"
 #include "solver/parameters.h"
+#include "solver/structured_tree.h"
 
 namespace hepaflow::solver {
+
+// The structured tree that ends a terminal of outlet radius `r_out_cm` under these parameters.
+StructuredTreeParameters structured_tree_of(const OutletParameters& params, const SolverParameters& all,
+                                            double r_out_cm);
+
+// The outlet's resistance at zero frequency (p − p_ref)/q, dyn·s/cm^5, and its reference pressure
+// (the pressure at zero flow), dyn/cm^2: known before any Δt is chosen.
+double outlet_steady_resistance(const OutletParameters& params, const SolverParameters& all, double r_out_cm);
+double outlet_reference_pressure(const OutletParameters& params, const SolverParameters& all);
 
 class Outlet {
  public:

@@ -105,6 +105,7 @@ void NumericsParameters::check(const std::filesystem::path& file) const {
   require(min_points >= 3, file, "numerics.min_points", "must be at least 3");
   require(positive(cfl) && cfl < 1.0, file, "numerics.cfl", "must be in (0, 1)");
   require(positive(periodicity_tolerance), file, "numerics.periodicity_tolerance", "must be positive");
+  require(positive(storage_tolerance), file, "numerics.storage_tolerance", "must be positive");
   require(positive(pulse_floor_mmHg), file, "numerics.pulse_floor_mmHg", "must be positive");
   require(min_periods >= 1, file, "numerics.min_periods", "must be at least 1");
   require(max_periods >= min_periods, file, "numerics.max_periods", "must be at least min_periods");

@@ -147,11 +147,14 @@ struct NumericsParameters {
   int min_points = 5;           // fewest grid points of a vessel (short vessels)
   double cfl = 0.5;             // Δt = cfl·min(Δx/c0) at the reference state, rounded so T/Δt is whole
   double periodicity_tolerance = 1e-3;  // max|p_k − p_{k−1}| at the inlet over the pulse pressure
-  double pulse_floor_mmHg = 1.0;        // the pulse pressure used in that ratio is at least this
-  int min_periods = 2;                  // periods always run
-  int max_periods = 60;                 // an Error if not periodic by then
-  double junction_tolerance = 1e-10;    // Newton stops when |flow imbalance| < tol·(sum of |q| + 1 mL/s)
-  int junction_max_iterations = 50;     // an Error naming the junction if not converged
+  // ... and the volume the network stored over the period, over the volume that flowed in: periodic
+  // means that outflow equals inflow to this fraction.
+  double storage_tolerance = 1e-6;
+  double pulse_floor_mmHg = 1.0;      // the pulse pressure used in that ratio is at least this
+  int min_periods = 2;                // periods always run
+  int max_periods = 60;               // an Error if not periodic by then
+  double junction_tolerance = 1e-10;  // Newton stops when |flow imbalance| < tol·(sum of |q| + 1 mL/s)
+  int junction_max_iterations = 50;   // an Error naming the junction if not converged
   JunctionPressure junction_pressure = JunctionPressure::kStatic;  // continuity of p or of p + ρu²/2
   double momentum_coefficient = 1.0;  // only 1 (flat-profile momentum flux) is supported
 
@@ -162,6 +165,8 @@ struct NumericsParameters {
     f("cfl", cfl, "Courant number of the reference state (0 < cfl < 1)");
     f("periodicity_tolerance", periodicity_tolerance,
       "stop when max |p_k - p_(k-1)| at the inlet / pulse pressure is below this");
+    f("storage_tolerance", storage_tolerance,
+      "and stop only when the volume stored over the period / the volume that flowed in is below this");
     f("pulse_floor_mmHg", pulse_floor_mmHg, "lower bound of the pulse pressure in that ratio, mmHg");
     f("min_periods", min_periods, "periods always simulated");
     f("max_periods", max_periods, "most periods simulated before giving up");

@@ -1,6 +1,7 @@
 #include "solver/results.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <numeric>
 #include <string>
 
@@ -51,10 +52,18 @@ std::vector<std::filesystem::path> write_result_tables(const std::filesystem::pa
                             s.p_pulse_mmHg, s.q_mean_ml_s, s.wss_mean_pa});
   }
   written.push_back(folder / "summary.csv");
+  const MassBalance& balance = result.mass_balance;
+  char balance_line[256];
+  std::snprintf(balance_line, sizeof balance_line,
+                "mass balance of the last period: inflow %.9g mL/s, outflow %.9g mL/s, stored %.3g mL/s, "
+                "|outflow/inflow - 1| = %.2e",
+                balance.inflow, balance.outflow, balance.storage, balance.relative_imbalance());
   write_csv(written.back(), summary,
-            {provenance, "at each vessel's midpoint over the last period; pressure mmHg, flow mL/s, WSS Pa"});
+            {provenance, balance_line,
+             "at each vessel's midpoint over the last period; pressure mmHg, flow mL/s, WSS Pa"});
 
-  const int stride = std::max(1, (result.n_steps_per_period + max_rows - 1) / max_rows);
+  const auto n_samples = static_cast<int>(result.vessels.front().series[0].p.size());
+  const int stride = std::max(1, (n_samples + max_rows - 1) / max_rows);
   for (const VesselResult& v : result.vessels) {
     CsvTable table;
     table.header = {"t_s"};
@@ -66,7 +75,7 @@ std::vector<std::filesystem::path> write_result_tables(const std::filesystem::pa
       }
     }
     for (std::size_t m = 0; m < v.series[0].p.size(); m += static_cast<std::size_t>(stride)) {
-      std::vector<double> row = {static_cast<double>(m) * result.dt_s};
+      std::vector<double> row = {static_cast<double>(m) * result.sample_dt_s};
       for (const PointSeries& s : v.series) {
         row.push_back(s.p[m] * kMmHgPerDynCm2);
         row.push_back(s.q[m]);
@@ -88,10 +97,12 @@ std::vector<std::filesystem::path> write_result_tables(const std::filesystem::pa
   terminals.header = {"vessel_id", "x_mm", "y_mm", "z_mm", "q_mean_ml_s", "p_mean_mmHg"};
   for (int id : in_mm.terminal_ids()) {
     const auto point = in_mm.outlet_point(id);
-    const PointSeries& dist = result.vessels[static_cast<std::size_t>(id)].series[2];
+    const VesselResult& vessel = result.vessels[static_cast<std::size_t>(id)];
+    // The flow through the outlet is the every-step mean, so that the outlets' flows add up to the
+    // inflow exactly (the recorded series are thinned).
     terminals.rows.push_back({static_cast<double>(id), point ? point->position[0] : NAN,
                               point ? point->position[1] : NAN, point ? point->position[2] : NAN,
-                              mean(dist.q), mean(dist.p) * kMmHgPerDynCm2});
+                              vessel.mean_q_out, mean(vessel.series[2].p) * kMmHgPerDynCm2});
   }
   written.push_back(folder / "terminals.csv");
   write_csv(
@@ -109,7 +120,7 @@ std::vector<std::filesystem::path> write_result_plots(const std::filesystem::pat
     if (id < 0 || static_cast<std::size_t>(id) >= result.vessels.size()) continue;
     const VesselResult& v = result.vessels[static_cast<std::size_t>(id)];
     std::vector<double> t(v.series[0].p.size());
-    for (std::size_t m = 0; m < t.size(); ++m) t[m] = static_cast<double>(m) * result.dt_s;
+    for (std::size_t m = 0; m < t.size(); ++m) t[m] = static_cast<double>(m) * result.sample_dt_s;
     const char* names[] = {"proximal", "mid", "distal"};
     LinePlot pressure{
         "vessel " + std::to_string(id) + ": pressure over the last period", "t (s)", "p (mmHg)", {}};

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <memory>
 #include <numbers>
+#include <sstream>
 #include <string>
 
 #include "pipeline/error.h"
@@ -14,6 +15,7 @@
 #include "solver/lax_wendroff.h"
 #include "solver/model.h"
 #include "solver/outlets.h"
+#include "solver/structured_tree.h"
 
 namespace hepaflow::solver {
 namespace {
@@ -101,6 +103,108 @@ void record_point(const VesselModel& v, int j, const SolverParameters& params, P
   s.wss[m] = wall_shear_stress(params, a, q);
 }
 
+// The volume of a vessel, cm^3: the trapezoidal sum over its grid, the measure that the interior
+// update and conserve_end_volumes keep exactly.
+double vessel_volume(const VesselModel& v) {
+  double sum = 0.0;
+  for (int j = 0; j < v.n_points; ++j) sum += v.area[static_cast<std::size_t>(j)];
+  sum -= 0.5 * (v.area.front() + v.area.back());
+  return sum * v.dx_cm;
+}
+
+std::vector<VesselModel> build_vessels(const Network& network, const SolverParameters& params) {
+  std::vector<VesselModel> vessels;
+  vessels.reserve(network.vessels.size());
+  for (const Vessel& vessel : network.vessels) vessels.push_back(make_vessel(vessel, params));
+  return vessels;
+}
+
+// The steady flow of the mean inflow through the network's resistances (vessels by Poiseuille-like
+// friction at their reference areas, outlets at zero frequency), cm^3/s and dyn/cm^2 at both ends.
+struct SteadyState {
+  std::vector<double> flow, p_prox, p_dist, r_vessel, r_outlet;
+};
+
+SteadyState steady_state(const Network& network, const std::vector<VesselModel>& vessels,
+                         const SolverParameters& params, double q_inflow) {
+  const double rho = params.blood.density_g_per_cm3;
+  const auto n = network.vessels.size();
+  SteadyState s;
+  s.flow.assign(n, 0.0);
+  s.p_prox.assign(n, 0.0);
+  s.p_dist.assign(n, 0.0);
+  s.r_vessel.assign(n, 0.0);
+  s.r_outlet.assign(n, 0.0);
+  std::vector<double> r_subtree(n, 0.0), p_ref(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) s.r_vessel[i] = vessel_resistance(vessels[i], rho);
+  for (const Vessel& vessel : network.vessels) {
+    if (!vessel.is_terminal()) continue;
+    const auto i = static_cast<std::size_t>(vessel.id);
+    const OutletParameters& outlet = params.outlet_of(vessel.id);
+    s.r_outlet[i] = outlet_steady_resistance(outlet, params, vessel.radius_out);
+    p_ref[i] = outlet_reference_pressure(outlet, params);
+  }
+  // Ids are ordered parents first, so a reverse sweep meets every daughter before its parent.
+  auto children_conductance = [&](const Vessel& vessel) {
+    double conductance = 0.0;
+    for (int child : vessel.children) conductance += 1.0 / r_subtree[static_cast<std::size_t>(child)];
+    return conductance;
+  };
+  for (std::size_t k = n; k-- > 0;) {
+    const Vessel& vessel = network.vessels[k];
+    r_subtree[k] =
+        s.r_vessel[k] + (vessel.is_terminal() ? s.r_outlet[k] : 1.0 / children_conductance(vessel));
+  }
+  s.flow[0] = q_inflow;
+  for (const Vessel& vessel : network.vessels) {
+    if (vessel.is_terminal()) continue;
+    const double conductance = children_conductance(vessel);
+    for (int child : vessel.children) {
+      const auto c = static_cast<std::size_t>(child);
+      s.flow[c] = s.flow[static_cast<std::size_t>(vessel.id)] / r_subtree[c] / conductance;
+    }
+  }
+  for (std::size_t k = n; k-- > 0;) {
+    const Vessel& vessel = network.vessels[k];
+    if (vessel.is_terminal()) {
+      s.p_dist[k] = p_ref[k] + s.flow[k] * s.r_outlet[k];
+    } else {
+      double sum = 0.0;
+      for (int child : vessel.children) sum += s.p_prox[static_cast<std::size_t>(child)];
+      s.p_dist[k] = sum / static_cast<double>(vessel.children.size());
+    }
+    s.p_prox[k] = s.p_dist[k] + s.flow[k] * s.r_vessel[k];
+  }
+  return s;
+}
+
+std::string format(const char* pattern, double a, double b = 0.0, double c = 0.0, double d = 0.0) {
+  char buffer[1024];
+  std::snprintf(buffer, sizeof buffer, pattern, a, b, c, d);
+  return buffer;
+}
+
+// Bytes a run holds: per grid point the 12 point and 7 half-point arrays of VesselModel and the 3
+// period means; per vessel the 3 × 4 recorded series; per structured-tree outlet its impulse
+// response and the partitioned convolution's kernel and delay-line spectra (about 5 N doubles).
+double estimate_memory_bytes(const Network& network, const SolverParameters& params, long n_points,
+                             int n_steps, int n_samples) {
+  double doubles =
+      22.0 * static_cast<double>(n_points) + 12.0 * static_cast<double>(network.vessels.size()) * n_samples;
+  for (const Vessel& vessel : network.vessels) {
+    if (vessel.is_terminal() && params.outlet_of(vessel.id).kind == OutletKind::kStructuredTree)
+      doubles += 5.0 * n_steps;
+  }
+  return 8.0 * doubles;
+}
+
+// The thresholds of the plan's warnings: steady pressures outside [0, 150] mmHg are not those of any
+// vessel of the liver (portal venous ~5–20 mmHg, hepatic arterial ~60–120 mmHg), and flows above
+// half the wave speed at the inflow's peak come close to where no subcritical solution exists.
+constexpr double kHighestPlausiblePressureMmHg = 150.0;
+constexpr double kLowestPlausiblePressureMmHg = 0.0;
+constexpr double kWarnSpeedRatio = 0.5;
+
 }  // namespace
 
 double stokes_layer_cm(const SolverParameters& params) {
@@ -120,24 +224,107 @@ double wall_shear_stress(const SolverParameters& params, double area, double q) 
   return mu * core_velocity / delta;
 }
 
-SimulationResult simulate(const Network& network_in, const SolverParameters& params,
-                          const InflowWaveform& inflow, const SimulationOptions& options) {
-  const auto start = Clock::now();
+double MassBalance::relative_imbalance() const { return std::abs(outflow / inflow - 1.0); }
+
+std::vector<std::string> SimulationPlan::describe() const {
+  std::vector<std::string> lines;
+  lines.push_back("solve: " + std::to_string(n_vessels) + " vessels (" + std::to_string(n_terminals) +
+                  " outlets), " + std::to_string(n_points) + " grid points; dt = " + format("%.3g", dt_s) +
+                  " s, " + std::to_string(n_steps_per_period) + " steps per period");
+  lines.push_back("solve: shortest vessel " + std::to_string(shortest_vessel) +
+                  format(" (%.3g cm long, radius %.3g cm)", shortest_length_cm, shortest_radius_cm) +
+                  "; memory estimate " + format("%.0f MB", memory_bytes / 1e6));
+  lines.push_back(
+      format("solve: steady state of the mean inflow: inlet %.1f mmHg, lowest %.1f mmHg",
+             steady_inlet_pressure_mmHg, steady_min_pressure_mmHg) +
+      "; fastest flow in vessel " + std::to_string(fastest_vessel) +
+      format(" at |u|/c = %.2f (%.2f at the inflow's peak)", steady_speed_ratio, peak_speed_ratio));
+  for (const std::string& w : warnings) lines.push_back("solve: warning: " + w);
+  return lines;
+}
+
+SimulationPlan plan_simulation(const Network& network_in, const SolverParameters& params,
+                               const InflowWaveform& inflow, const SimulationOptions& options) {
   const Network network = convert_length_unit(network_in, LengthUnit::kCentimetre);
   const double rho = params.blood.density_g_per_cm3;
+  const std::vector<VesselModel> vessels = build_vessels(network, params);
+  SimulationPlan plan;
+  plan.n_vessels = static_cast<int>(vessels.size());
+  plan.n_terminals = static_cast<int>(network.terminal_ids().size());
+  for (const VesselModel& v : vessels) {
+    plan.n_points += v.n_points;
+    if (v.id == 0 || v.length_cm < plan.shortest_length_cm) {
+      plan.shortest_vessel = v.id;
+      plan.shortest_length_cm = v.length_cm;
+      plan.shortest_radius_cm = std::min(v.r0.front(), v.r0.back());
+    }
+  }
+
+  // The steady state at the mean inflow, and the speeds it implies at the mean and the peak.
+  const SteadyState steady = steady_state(network, vessels, params, inflow.mean());
+  double peak_factor = 1.0;
+  if (std::abs(inflow.mean()) > 0.0)
+    peak_factor = std::max(1.0, inflow.peak_magnitude() / std::abs(inflow.mean()));
+  double dt_peak = params.flow.period_s;
+  plan.steady_inlet_pressure_mmHg = steady.p_prox[0] / kDynPerCm2PerMmHg;
+  plan.steady_min_pressure_mmHg = plan.steady_inlet_pressure_mmHg;
+  for (std::size_t k = 0; k < vessels.size(); ++k) {
+    const VesselModel& v = vessels[k];
+    for (int j : {0, v.n_points - 1}) {
+      const double p = j == 0 ? steady.p_prox[k] : steady.p_dist[k];
+      plan.steady_min_pressure_mmHg = std::min(plan.steady_min_pressure_mmHg, p / kDynPerCm2PerMmHg);
+      const double a =
+          law_area(v.law, v.f[static_cast<std::size_t>(j)], v.s0[static_cast<std::size_t>(j)], v.p0, p);
+      require(
+          a > 0.0, "", "vessel " + std::to_string(v.id),
+          format("the steady pressure of the mean inflow, %.4g mmHg, has no area under the wall law "
+                 "(the vessel would burst or collapse): lower the inflow or raise the outlets' resistance",
+                 p / kDynPerCm2PerMmHg));
+      const double speed = std::abs(steady.flow[k] / a);
+      const double c = v.wave_speed(j, a, rho);
+      require(speed < c, "", "vessel " + std::to_string(v.id),
+              format("the mean inflow's steady flow of %.4g mL/s moves at |u| = %.4g cm/s, beyond the wave "
+                     "speed c = %.4g cm/s of a vessel of radius %.3g cm: no subcritical (stable) solution "
+                     "exists; the inflow is too large for it or its outlets too little resistant",
+                     steady.flow[k], speed, c, v.r0[static_cast<std::size_t>(j)]));
+      if (speed / c > plan.steady_speed_ratio) {
+        plan.steady_speed_ratio = speed / c;
+        plan.fastest_vessel = v.id;
+      }
+      // At the peak the area is larger too, but the speed scales with the flow to first order.
+      dt_peak = std::min(dt_peak, 0.9 * v.dx_cm / (c + peak_factor * speed));
+    }
+  }
+  plan.peak_speed_ratio = plan.steady_speed_ratio * peak_factor;
+  if (plan.peak_speed_ratio >= kWarnSpeedRatio) {
+    plan.warnings.push_back(
+        "vessel " + std::to_string(plan.fastest_vessel) +
+        format(" reaches |u|/c = %.2f at the inflow's peak (%.2f at the mean): near critical "
+               "flow the run may stop; check the inflow against the network's size",
+               plan.peak_speed_ratio, plan.steady_speed_ratio));
+  }
+  if (plan.steady_inlet_pressure_mmHg > kHighestPlausiblePressureMmHg) {
+    plan.warnings.push_back(
+        format("the steady inlet pressure, %.1f mmHg, is above %.0f mmHg: the outlets' "
+               "resistance or the inflow is likely wrong for this network",
+               plan.steady_inlet_pressure_mmHg, kHighestPlausiblePressureMmHg));
+  }
+  if (plan.steady_min_pressure_mmHg < kLowestPlausiblePressureMmHg) {
+    plan.warnings.push_back(
+        format("a steady pressure falls to %.1f mmHg, below %.0f mmHg: the network's "
+               "resistance is too high for the inflow (vessels too narrow or too long?)",
+               plan.steady_min_pressure_mmHg, kLowestPlausiblePressureMmHg));
+  }
+
+  // Δt from the reference wave speed c0 = sqrt(f/(2ρ)) and the CFL number, and small enough for the
+  // speed estimated at the inflow's peak; rounded so that T/Δt is a whole number of steps (the
+  // structured-tree convolution samples one period).
   const double period = params.flow.period_s;
-  const auto n_vessels = network.vessels.size();
-
-  std::vector<VesselModel> vessels;
-  vessels.reserve(n_vessels);
-  for (const Vessel& vessel : network.vessels) vessels.push_back(make_vessel(vessel, params));
-
-  // Δt from the reference wave speed c0 = sqrt(f/(2ρ)) and the CFL number, rounded so that T/Δt is
-  // a whole number of steps (the structured-tree convolution samples one period).
-  double dt_max = period;
+  double dt_max = dt_peak;
   for (const VesselModel& v : vessels) {
     for (int j = 0; j < v.n_points; ++j)
-      dt_max = std::min(dt_max, params.numerics.cfl * v.dx_cm / std::sqrt(v.f[j] / (2.0 * rho)));
+      dt_max = std::min(
+          dt_max, params.numerics.cfl * v.dx_cm / std::sqrt(v.f[static_cast<std::size_t>(j)] / (2.0 * rho)));
   }
   int n_steps = static_cast<int>(std::ceil(period / dt_max - 1e-9));
   if (options.n_steps_per_period) {
@@ -147,69 +334,65 @@ SimulationResult simulate(const Network& network_in, const SolverParameters& par
                 " needed)");
     n_steps = *options.n_steps_per_period;
   }
-  const double dt = period / n_steps;
+  plan.n_steps_per_period = n_steps;
+  plan.dt_s = period / n_steps;
+  require(options.max_samples_per_period >= 2, "the recorded series need at least 2 samples per period");
+  plan.sample_stride = (n_steps + options.max_samples_per_period - 1) / options.max_samples_per_period;
+  const int n_samples = (n_steps + plan.sample_stride - 1) / plan.sample_stride;
+  plan.memory_bytes = estimate_memory_bytes(network, params, plan.n_points, n_steps, n_samples);
+  return plan;
+}
 
-  // The steady state of the mean inflow: vessel and outlet resistances in a tree.
-  std::vector<double> q_steady(n_vessels, 0.0), p_prox(n_vessels, 0.0), p_dist(n_vessels, 0.0),
-      r_vessel(n_vessels, 0.0), r_subtree(n_vessels, 0.0);
+namespace {
+
+// The balance of the period just run: the root's inflow, the terminals' outflow and the vessels'
+// stored volume per period.
+MassBalance network_balance(const Network& network, const std::vector<VesselResult>& vessels,
+                            double period_s) {
+  MassBalance balance;
+  balance.inflow = vessels.front().mean_q_in;
+  for (const Vessel& vessel : network.vessels) {
+    const VesselResult& v = vessels[static_cast<std::size_t>(vessel.id)];
+    if (vessel.is_terminal()) balance.outflow += v.mean_q_out;
+    balance.storage += v.volume_change_cm3 / period_s;
+  }
+  return balance;
+}
+
+// One run at the plan's Δt; a CflViolation escapes it for simulate() to restart.
+SimulationResult run(const Network& network, const SolverParameters& params, const InflowWaveform& inflow,
+                     const SimulationOptions& options, const SimulationPlan& plan) {
+  const auto start = Clock::now();
+  const double rho = params.blood.density_g_per_cm3;
+  const double period = params.flow.period_s;
+  const auto n_vessels = network.vessels.size();
+  const int n_steps = plan.n_steps_per_period;
+  const double dt = plan.dt_s;
+  std::vector<VesselModel> vessels = build_vessels(network, params);
+
   const bool steady = options.initial_state == InitialState::kSteady;
-  const double q_mean = steady ? inflow.mean() : 0.0;
-  for (std::size_t i = 0; i < n_vessels; ++i) r_vessel[i] = vessel_resistance(vessels[i], rho);
-
+  const SteadyState initial = steady_state(network, vessels, params, steady ? inflow.mean() : 0.0);
   std::vector<std::unique_ptr<Outlet>> outlets(n_vessels);
   std::vector<double> outlet_resistance(n_vessels, 0.0);
-  // Outlets first need the flow they start with; their steady resistance is known before that for
-  // RCR and resistance, and for the structured tree after building it with a provisional flow.
   for (const Vessel& vessel : network.vessels) {
     if (!vessel.is_terminal()) continue;
     const auto i = static_cast<std::size_t>(vessel.id);
     outlets[i] = std::make_unique<Outlet>(params.outlet_of(vessel.id), params, vessel.radius_out, dt, n_steps,
-                                          0.0, options.naive_convolution);
+                                          initial.flow[i], options.naive_convolution);
     outlet_resistance[i] = outlets[i]->steady_resistance();
-  }
-  for (std::size_t k = n_vessels; k-- > 0;) {
-    const Vessel& vessel = network.vessels[k];
-    if (vessel.is_terminal()) {
-      r_subtree[k] = r_vessel[k] + outlet_resistance[k];
-    } else {
-      double conductance = 0.0;
-      for (int child : vessel.children) conductance += 1.0 / r_subtree[static_cast<std::size_t>(child)];
-      r_subtree[k] = r_vessel[k] + 1.0 / conductance;
-    }
-  }
-  q_steady[0] = q_mean;
-  for (const Vessel& vessel : network.vessels) {
-    if (vessel.is_terminal()) continue;
-    double conductance = 0.0;
-    for (int child : vessel.children) conductance += 1.0 / r_subtree[static_cast<std::size_t>(child)];
-    for (int child : vessel.children) {
-      const auto c = static_cast<std::size_t>(child);
-      q_steady[c] = q_steady[static_cast<std::size_t>(vessel.id)] / r_subtree[c] / conductance;
-    }
-  }
-  for (std::size_t k = n_vessels; k-- > 0;) {
-    const Vessel& vessel = network.vessels[k];
-    if (vessel.is_terminal()) {
-      p_dist[k] = outlets[k]->reference_pressure() + q_steady[k] * outlet_resistance[k];
-    } else {
-      double sum = 0.0;
-      for (int child : vessel.children) sum += p_prox[static_cast<std::size_t>(child)];
-      p_dist[k] = sum / static_cast<double>(vessel.children.size());
-    }
-    p_prox[k] = p_dist[k] + q_steady[k] * r_vessel[k];
   }
   for (std::size_t k = 0; k < n_vessels; ++k) {
     VesselModel& v = vessels[k];
     for (int j = 0; j < v.n_points; ++j) {
+      const auto uj = static_cast<std::size_t>(j);
       const double w = static_cast<double>(j) / (v.n_points - 1);
-      const double p = steady ? (1.0 - w) * p_prox[k] + w * p_dist[k] : v.p0;
-      const double a = law_area(v.law, v.f[j], v.s0[j], v.p0, p);
-      v.area[j] = a > 0.0 ? a : v.s0[j] * v.s0[j];
-      v.flow[j] = q_steady[k];
+      const double p = steady ? (1.0 - w) * initial.p_prox[k] + w * initial.p_dist[k] : v.p0;
+      const double a = law_area(v.law, v.f[uj], v.s0[uj], v.p0, p);
+      v.area[uj] = a > 0.0 ? a : v.s0[uj] * v.s0[uj];
+      v.flow[uj] = initial.flow[k];
     }
     v.area_next = v.area;
     v.flow_next = v.flow;
-    if (steady && outlets[k]) outlets[k]->reset(q_steady[k]);
   }
 
   std::vector<Junction> junctions;
@@ -223,42 +406,51 @@ SimulationResult simulate(const Network& network_in, const SolverParameters& par
   }
 
   SimulationResult result;
+  result.plan = plan;
   result.dt_s = dt;
   result.n_steps_per_period = n_steps;
+  const auto stride = static_cast<std::size_t>(plan.sample_stride);
+  result.sample_dt_s = dt * static_cast<double>(stride);
   result.outlet_steady_resistance = outlet_resistance;
   result.max_junction_iterations.assign(n_vessels, 0);
   result.vessels.resize(n_vessels);
   const auto un_steps = static_cast<std::size_t>(n_steps);
+  const std::size_t n_samples = (un_steps + stride - 1) / stride;
   for (std::size_t k = 0; k < n_vessels; ++k) {
     VesselResult& r = result.vessels[k];
     r.id = vessels[k].id;
     r.length_cm = vessels[k].length_cm;
     r.n_points = vessels[k].n_points;
     for (PointSeries& s : r.series) {
-      for (auto* a : {&s.p, &s.q, &s.a, &s.wss}) a->assign(un_steps, 0.0);
+      for (auto* a : {&s.p, &s.q, &s.a, &s.wss}) a->assign(n_samples, 0.0);
     }
     const auto un = static_cast<std::size_t>(vessels[k].n_points);
     r.mean_p.assign(un, 0.0);
     r.mean_q.assign(un, 0.0);
     r.mean_wss.assign(un, 0.0);
   }
-  std::vector<double> previous_inlet_p(un_steps, 0.0);
+  std::vector<double> previous_inlet_p(n_samples, 0.0);
+  std::vector<double> volume_at_start(n_vessels, 0.0);
   // The per-point period means (for results.vtp) are sampled at every `mean_stride`-th step, about 500
   // samples per period: the trapezoidal mean of a smooth periodic signal converges faster than any
   // power of the sample count, and it keeps the cost of the means small against the step itself.
   const std::size_t mean_stride = std::max<std::size_t>(1, un_steps / 500);
   std::size_t n_mean_samples = 0;
   for (std::size_t m = 0; m < un_steps; m += mean_stride) ++n_mean_samples;
+  result.timings.setup_s = seconds_since(start);
 
   const NumericsParameters& num = params.numerics;
   const int max_periods = options.fixed_periods ? *options.fixed_periods : num.max_periods;
   Progress progress("solve (periods)", static_cast<std::size_t>(max_periods));
   long step_idx = 0;
   for (int period_idx = 0; period_idx < max_periods; ++period_idx) {
-    for (VesselResult& r : result.vessels) {
+    for (std::size_t k = 0; k < n_vessels; ++k) {
+      VesselResult& r = result.vessels[k];
       std::fill(r.mean_p.begin(), r.mean_p.end(), 0.0);
       std::fill(r.mean_q.begin(), r.mean_q.end(), 0.0);
       std::fill(r.mean_wss.begin(), r.mean_wss.end(), 0.0);
+      r.mean_q_in = r.mean_q_out = 0.0;
+      volume_at_start[k] = vessel_volume(vessels[k]);
     }
     for (std::size_t m = 0; m < un_steps; ++m, ++step_idx) {
       auto t0 = Clock::now();
@@ -266,9 +458,11 @@ SimulationResult simulate(const Network& network_in, const SolverParameters& par
       for (std::size_t k = 0; k < n_vessels; ++k) {
         const VesselModel& v = vessels[k];
         VesselResult& r = result.vessels[k];
-        record_point(v, 0, params, r.series[0], m);
-        record_point(v, (v.n_points - 1) / 2, params, r.series[1], m);
-        record_point(v, v.n_points - 1, params, r.series[2], m);
+        if (m % stride == 0) {
+          record_point(v, 0, params, r.series[0], m / stride);
+          record_point(v, (v.n_points - 1) / 2, params, r.series[1], m / stride);
+          record_point(v, v.n_points - 1, params, r.series[2], m / stride);
+        }
         if (options.record_point_means && m % mean_stride == 0) {
           for (int j = 0; j < v.n_points; ++j) {
             const auto uj = static_cast<std::size_t>(j);
@@ -314,8 +508,13 @@ SimulationResult simulate(const Network& network_in, const SolverParameters& par
       auto t5 = Clock::now();
       result.timings.outlets_s += std::chrono::duration<double>(t5 - t4).count();
 
-      // Guards on the new level, then it becomes the current one.
-      for (VesselModel& v : vessels) {
+      // End volumes from the end flows, guards on the new level, then it becomes the current one.
+      for (std::size_t k = 0; k < n_vessels; ++k) {
+        VesselModel& v = vessels[k];
+        conserve_end_volumes(v, dt);
+        // The step's flux through each end, (q^n + q^{n+1})/2, as conserve_end_volumes counts it.
+        result.vessels[k].mean_q_in += 0.5 * (v.flow.front() + v.flow_next.front());
+        result.vessels[k].mean_q_out += 0.5 * (v.flow.back() + v.flow_next.back());
         const double courant_limit = v.dx_cm / dt;
         for (int j = 0; j < v.n_points; ++j) {
           const auto uj = static_cast<std::size_t>(j);
@@ -323,12 +522,8 @@ SimulationResult simulate(const Network& network_in, const SolverParameters& par
           const double q = v.flow_next[uj];
           if (!(a > 0.0)) fail(v.id, t_new, std::isnan(a) ? "area is NaN" : "area is not positive");
           if (!std::isfinite(q)) fail(v.id, t_new, "flow is not finite");
-          const double c = v.wave_speed(j, a, rho);
-          if (!(std::abs(q / a) + c <= courant_limit)) {
-            fail(v.id, t_new,
-                 "CFL condition violated (|u| + c = " + std::to_string(std::abs(q / a) + c) +
-                     " cm/s exceeds dx/dt = " + std::to_string(courant_limit) + " cm/s)");
-          }
+          const double speed = std::abs(q / a) + v.wave_speed(j, a, rho);
+          if (!(speed <= courant_limit)) throw CflViolation{v.id, t_new, speed, courant_limit};
         }
         v.area.swap(v.area_next);
         v.flow.swap(v.flow_next);
@@ -336,13 +531,20 @@ SimulationResult simulate(const Network& network_in, const SolverParameters& par
       result.timings.other_s += seconds_since(t5);
     }
     const double inv_n = 1.0 / static_cast<double>(n_mean_samples);
-    for (VesselResult& r : result.vessels) {
+    for (std::size_t k = 0; k < n_vessels; ++k) {
+      VesselResult& r = result.vessels[k];
       for (auto* a : {&r.mean_p, &r.mean_q, &r.mean_wss}) {
         for (double& x : *a) x *= inv_n;
       }
+      r.mean_q_in /= static_cast<double>(un_steps);
+      r.mean_q_out /= static_cast<double>(un_steps);
+      r.volume_change_cm3 = vessel_volume(vessels[k]) - volume_at_start[k];
     }
     result.n_periods = period_idx + 1;
     progress.advance();
+    result.mass_balance = network_balance(network, result.vessels, period);
+    const double stored_fraction =
+        std::abs(result.mass_balance.storage) / std::max(std::abs(result.mass_balance.inflow), 1e-300);
 
     // Periodicity of the inlet pressure against the previous period.
     const std::vector<double>& inlet_p = result.vessels[0].series[0].p;
@@ -350,26 +552,57 @@ SimulationResult simulate(const Network& network_in, const SolverParameters& par
     const double pulse = std::max(*hi - *lo, num.pulse_floor_mmHg * kDynPerCm2PerMmHg);
     if (period_idx > 0) {
       double change = 0.0;
-      for (std::size_t m = 0; m < un_steps; ++m)
+      for (std::size_t m = 0; m < n_samples; ++m)
         change = std::max(change, std::abs(inlet_p[m] - previous_inlet_p[m]));
       result.periodicity_error = change / pulse;
       result.periodicity_history.push_back(result.periodicity_error);
       if (!options.fixed_periods && period_idx + 1 >= num.min_periods &&
-          result.periodicity_error < num.periodicity_tolerance) {
+          result.periodicity_error < num.periodicity_tolerance && stored_fraction < num.storage_tolerance) {
         break;
       }
     }
     previous_inlet_p = inlet_p;
     if (!options.fixed_periods && period_idx + 1 == max_periods) {
       throw Error("", "numerics.max_periods",
-                  "the inlet pressure is not periodic after " + std::to_string(max_periods) +
-                      " periods (last change " + std::to_string(result.periodicity_error) +
-                      " of the pulse pressure, tolerance " + std::to_string(num.periodicity_tolerance) + ")");
+                  "the run is not periodic after " + std::to_string(max_periods) +
+                      " periods (last change of the inlet pressure " +
+                      format("%.3g", result.periodicity_error) + " of the pulse, tolerance " +
+                      format("%.3g", num.periodicity_tolerance) + "; volume stored " +
+                      format("%.3g", stored_fraction) + " of the inflow, tolerance " +
+                      format("%.3g", num.storage_tolerance) + ")");
     }
   }
   progress.finish();
+
   result.wall_time_s = seconds_since(start);
   return result;
+}
+
+}  // namespace
+
+SimulationResult simulate(const Network& network_in, const SolverParameters& params,
+                          const InflowWaveform& inflow, const SimulationOptions& options) {
+  const Network network = convert_length_unit(network_in, LengthUnit::kCentimetre);
+  SimulationOptions attempt = options;
+  for (int restart = 0;; ++restart) {
+    const SimulationPlan plan = plan_simulation(network, params, inflow, attempt);
+    try {
+      SimulationResult result = run(network, params, inflow, attempt, plan);
+      result.n_cfl_restarts = restart;
+      return result;
+    } catch (const CflViolation& violation) {
+      const std::string what =
+          "CFL condition violated (|u| + c = " + format("%.6g", violation.speed_cm_per_s) +
+          " cm/s exceeds dx/dt = " + format("%.6g", violation.limit_cm_per_s) + " cm/s)";
+      if (restart >= options.max_cfl_restarts) fail(violation.vessel_id, violation.t_s, what);
+      // Δt small enough for the speed met, with a tenth to spare for the pulse to come.
+      const double ratio = violation.speed_cm_per_s / violation.limit_cm_per_s;
+      attempt.n_steps_per_period = static_cast<int>(std::ceil(plan.n_steps_per_period * ratio * 1.1));
+      Progress::note("solve: warning: vessel " + std::to_string(violation.vessel_id) + ": " + what +
+                     " at t = " + format("%.4g", violation.t_s) + " s; restarting with " +
+                     std::to_string(*attempt.n_steps_per_period) + " steps per period");
+    }
+  }
 }
 
 }  // namespace hepaflow::solver

@@ -7,6 +7,7 @@
 
 #include <array>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "graph/network.h"
@@ -26,9 +27,15 @@ struct SimulationOptions {
   std::optional<int> n_steps_per_period;               // override the automatic T/Δt (must satisfy CFL)
   bool naive_convolution = false;                      // structured trees: the O(N)-per-step reference form
   bool record_point_means = true;                      // mean p, q, WSS at every grid point (for results.vtp)
+  // The recorded time series keep every k-th step, k the smallest giving at most this many samples
+  // per period: memory then grows with the network, not with the number of steps.
+  int max_samples_per_period = 2048;
+  // A CFL violation during the run restarts it with a Δt small enough for the speed met, at most
+  // this many times, before it is an Error.
+  int max_cfl_restarts = 3;
 };
 
-// Time series of one point over the last period, sampled at t_m = m·Δt, m = 0..N−1, from its start.
+// Time series of one point over the last period, sampled at t_k = k·sample_dt_s from its start.
 struct PointSeries {
   std::vector<double> p, q, a, wss;  // dyn/cm^2, cm^3/s, cm^2, dyn/cm^2
 };
@@ -39,22 +46,65 @@ struct VesselResult {
   int n_points = 0;
   std::array<PointSeries, 3> series;             // proximal (x = 0), mid (x = L/2), distal (x = L)
   std::vector<double> mean_p, mean_q, mean_wss;  // per grid point over the last period
+  // Means over the steps of the last period of the flows through the two ends (each step's
+  // (q^n + q^{n+1})/2), cm^3/s, and the change of the vessel's volume over that period, cm^3:
+  // mean_q_in − mean_q_out = ΔV/T to round-off, whatever the periodicity.
+  double mean_q_in = 0.0, mean_q_out = 0.0, volume_change_cm3 = 0.0;
+};
+
+// The network's balance over the last period, cm^3/s: inflow at the root, outflow summed over the
+// terminals, and the rate at which the vessels stored volume. inflow − outflow − storage is round-off.
+struct MassBalance {
+  double inflow = 0.0, outflow = 0.0, storage = 0.0;
+  // |outflow/inflow − 1|, the figure that a periodic state must bring to round-off.
+  double relative_imbalance() const;
 };
 
 struct SimulationTimings {
+  double setup_s = 0.0;      // grid, steady state, outlets (structured-tree impulse responses)
   double interior_s = 0.0;   // Lax–Wendroff steps
   double junctions_s = 0.0;  // junction Newton solves
   double outlets_s = 0.0;    // outlet conditions, including the structured-tree convolutions
-  double other_s = 0.0;      // inflow, guards, recording
+  double other_s = 0.0;      // inflow, end volumes, guards, recording
 };
 
-struct SimulationResult {
+// What a run will cost and what its steady state looks like, known before any time step: the
+// grid, Δt, the smallest vessel, the memory it will hold, the steady pressures of the mean inflow
+// through the network's resistances, and warnings where those look wrong.
+struct SimulationPlan {
+  int n_vessels = 0, n_terminals = 0;
+  long n_points = 0;
   double dt_s = 0.0;
   int n_steps_per_period = 0;
+  int sample_stride = 1;  // recorded series keep every sample_stride-th step
+  int shortest_vessel = 0;
+  double shortest_length_cm = 0.0, shortest_radius_cm = 0.0;
+  double memory_bytes = 0.0;                                // estimate of what the run holds
+  double steady_inlet_pressure_mmHg = 0.0;                  // root inlet, at the mean inflow
+  double steady_min_pressure_mmHg = 0.0;                    // lowest end pressure of any vessel
+  int fastest_vessel = 0;                                   // the vessel nearest to critical flow
+  double steady_speed_ratio = 0.0, peak_speed_ratio = 0.0;  // its |u|/c at the mean and peak inflow
+  std::vector<std::string> warnings;
+  // The report printed by `solve` before time stepping, one line per item.
+  std::vector<std::string> describe() const;
+};
+
+// Grid, time step and steady state of a run; an Error naming the vessel if the case cannot be stable
+// (its steady flow reaches the wave speed, or its steady pressure has no area under the wall law).
+SimulationPlan plan_simulation(const Network& network, const SolverParameters& params,
+                               const InflowWaveform& inflow, const SimulationOptions& options = {});
+
+struct SimulationResult {
+  SimulationPlan plan;
+  double dt_s = 0.0;
+  int n_steps_per_period = 0;
+  double sample_dt_s = 0.0;  // spacing of the recorded series (a whole number of steps)
   int n_periods = 0;
+  int n_cfl_restarts = 0;                        // runs restarted with a smaller Δt
   double periodicity_error = 0.0;                // of the last period (see NumericsParameters)
   std::vector<double> periodicity_history;       // per period from the second
   std::vector<VesselResult> vessels;             // by vessel id
+  MassBalance mass_balance;                      // of the last period
   std::vector<double> outlet_steady_resistance;  // per vessel (0 for non-terminals), dyn·s/cm^5
   std::vector<int> max_junction_iterations;      // per vessel with children: the most Newton iterations
   SimulationTimings timings;

@@ -7,6 +7,7 @@
 #include "pipeline/error.h"
 #include "pipeline/manifest.h"
 #include "pipeline/options.h"
+#include "pipeline/progress.h"
 #include "solver/inflow.h"
 #include "solver/olufsen_format.h"
 #include "solver/parameters.h"
@@ -49,6 +50,8 @@ SimulationResult solve(const SolveOptions& options) {
   SimulationOptions sim;
   sim.naive_convolution = options.naive_convolution;
   sim.record_point_means = options.vtp;
+  const SimulationPlan plan = plan_simulation(network, params, inflow, sim);
+  for (const std::string& line : plan.describe()) Progress::note(line);
   SimulationResult result = simulate(network, params, inflow, sim);
 
   std::vector<std::filesystem::path> written =
@@ -90,6 +93,11 @@ SimulationResult solve(const SolveOptions& options) {
       stderr,
       "solve: periodic after %d periods (change %.2e of the pulse), dt = %.3g s, %d steps/period, %.2f s\n",
       result.n_periods, result.periodicity_error, result.dt_s, result.n_steps_per_period, result.wall_time_s);
+  const MassBalance& balance = result.mass_balance;
+  std::fprintf(stderr,
+               "solve: mass balance: inflow %.6g mL/s, outflow %.6g mL/s, stored %.3g mL/s "
+               "(|outflow/inflow - 1| = %.1e)\n",
+               balance.inflow, balance.outflow, balance.storage, balance.relative_imbalance());
   return result;
 }
 

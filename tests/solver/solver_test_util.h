@@ -48,10 +48,11 @@ inline SolverParameters sqrt_area_parameters(double c0_cm_per_s, double r_cm, do
 
 // A synthetic liver-like tree (cm) grown by Murray's law r_parent³ = Σ r_daughter³: the widest terminal
 // is split into two daughters carrying flow fractions 0.6 and 0.4 (r = r_out·w^{1/3}) until the tree has
-// 1 + 2·n_splits vessels. Each vessel is `length_per_radius` radii long and tapers by 5%; the centerline
+// 1 + 2·n_splits vessels. Each vessel is `length_per_radius` radii long and tapers to `taper` of its
+// inlet radius (default 0.95); the centerline
 // runs in a plane, daughters at ±30° to the parent. Ids are breadth-first by construction.
 inline Network murray_tree(const std::string& name, double root_radius_cm, int n_splits,
-                           double length_per_radius = 10.0) {
+                           double length_per_radius = 10.0, double taper = 0.95) {
   Network n;
   n.name = name;
   n.length_unit = LengthUnit::kCentimetre;
@@ -62,9 +63,9 @@ inline Network murray_tree(const std::string& name, double root_radius_cm, int n
   auto add = [&](std::optional<int> parent, double r_in, Geometry g) {
     const int id = static_cast<int>(n.vessels.size());
     const double length = length_per_radius * r_in;
-    Vessel v = make_vessel(id, parent, {}, length, r_in, 0.95 * r_in);
+    Vessel v = make_vessel(id, parent, {}, length, r_in, taper * r_in);
     v.points = {{{g.x, g.y, 0.0}, r_in},
-                {{g.x + length * std::cos(g.angle), g.y + length * std::sin(g.angle), 0.0}, 0.95 * r_in}};
+                {{g.x + length * std::cos(g.angle), g.y + length * std::sin(g.angle), 0.0}, taper * r_in}};
     n.vessels.push_back(v);
     start.push_back(g);
     return id;

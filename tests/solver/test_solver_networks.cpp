@@ -7,6 +7,7 @@
 #include <complex>
 #include <cstdio>
 #include <filesystem>
+#include <numbers>
 #include <numeric>
 #include <string>
 
@@ -79,8 +80,8 @@ TEST_F(SolverNetworks, UpperThoracicAortaReachesPeriodicityWithTheRcrIdentity) {
   EXPECT_NEAR(mean_of(dist.p), expected, 2e-3 * expected);
 }
 
-TEST_F(SolverNetworks, GuardsNameTheVesselAndTheTime) {
-  // 3 L/s into a 2 mm artery: the flow turns supercritical or breaks the CFL bound within steps.
+TEST_F(SolverNetworks, ImpossibleFlowIsRefusedBeforeTimeStepping) {
+  // 3 L/s into a 2 mm artery: its steady flow would be supercritical, which no time step can fix.
   SolverParameters p;
   p.outlet.kind = OutletKind::kResistance;
   p.outlet.resistance_dyn_s_per_cm5 = 100.0;
@@ -91,6 +92,42 @@ TEST_F(SolverNetworks, GuardsNameTheVesselAndTheTime) {
     FAIL() << "an impossible flow must stop the solver";
   } catch (const Error& e) {
     EXPECT_EQ(e.item(), "vessel 0");
+    // Refused by the plan, before any step: the steady state of that flow has no solution.
+    EXPECT_NE(e.problem().find("the mean inflow"), std::string::npos) << e.problem();
+  }
+}
+
+TEST_F(SolverNetworks, CflViolationDuringTheRunRestartsWithSmallerStepOrNamesVesselAndTime) {
+  // A soft olufsen wall (c0 = 200 cm/s) at a Courant number of 0.98, a reflecting outlet and a flow
+  // swinging ±20 mL/s about 1 mL/s: the backflow narrows the tube, which stiffens it (c ∝ A^{-1/4}),
+  // beyond what the plan's steady state foresees, and the CFL bound breaks mid-run (found by a sweep
+  // over wall speed, outlet reflection and swing).
+  SolverParameters p = testing::sqrt_area_parameters(200.0, 0.3, 0.8);
+  p.wall.law = WallLaw::kOlufsen;
+  p.wall.k1_g_per_cm_s2 = 0.0;
+  p.wall.k3_g_per_cm_s2 = 1.5 * p.blood.density_g_per_cm3 * 200.0 * 200.0;
+  p.numerics.cfl = 0.98;
+  p.outlet.kind = OutletKind::kResistance;
+  p.outlet.resistance_dyn_s_per_cm5 = 10.0 * p.blood.density_g_per_cm3 * 200.0 / (std::numbers::pi * 0.09);
+  std::vector<double> t, q;
+  for (int i = 0; i <= 200; ++i) {
+    t.push_back(0.8 * i / 200.0);
+    q.push_back(1.0 + 20.0 * std::sin(2.0 * std::numbers::pi * i / 200.0));
+  }
+  const InflowWaveform pulse(t, q, 0.8);
+  SimulationOptions options;
+  options.fixed_periods = 2;
+  const SimulationResult r = simulate(single_vessel(10.0, 0.3, 0.3), p, pulse, options);
+  EXPECT_GE(r.n_cfl_restarts, 1);
+  EXPECT_GT(r.n_steps_per_period,
+            plan_simulation(single_vessel(10.0, 0.3, 0.3), p, pulse).n_steps_per_period);
+  options.max_cfl_restarts = 0;
+  try {
+    simulate(single_vessel(10.0, 0.3, 0.3), p, pulse, options);
+    FAIL() << "a CFL violation with no restart left must stop the solver";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.item(), "vessel 0");
+    EXPECT_NE(e.problem().find("CFL"), std::string::npos) << e.problem();
     EXPECT_NE(e.problem().find("at t = "), std::string::npos) << e.problem();
   }
 }

@@ -30,10 +30,6 @@ struct Scenario {
 constexpr Scenario kScenarios[] = {
     {"healthy_hlhs", "hlhs"}, {"early_fald", "hlhs"}, {"late_fald", "hlhs"}, {"dorv", "dorv"}};
 
-double mean_of(const std::vector<double>& v) {
-  return std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
-}
-
 class SolverPhantom : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -56,14 +52,16 @@ class SolverPhantom : public ::testing::Test {
         p.flow.period_s);
     const SimulationResult r = simulate(network, p, inflow);
     EXPECT_LT(r.periodicity_error, p.numerics.periodicity_tolerance) << scenario.name << " " << network_name;
-    // Mass over the last period: the terminals' mean outflows add up to the mean inflow. What the
-    // vessels store over a periodic cycle returns to its start, so the residual is the periodicity
-    // error (1e-3 of the pulse) plus the time discretisation of the means; 0.5% bounds both.
-    double outflow = 0.0;
-    for (const Vessel& v : network.vessels) {
-      if (v.children.empty()) outflow += mean_of(r.vessels[static_cast<std::size_t>(v.id)].series[2].q);
-    }
-    EXPECT_NEAR(outflow, inflow.mean(), 5e-3 * inflow.mean()) << scenario.name << " " << network_name;
+    // Mass over the last period: the terminals' mean outflows add up to the mean inflow less what the
+    // vessels stored over the period, to round-off (test_solver_mass_balance); the periodicity test
+    // runs until that storage is below 1e-6 of the inflow (numerics.storage_tolerance).
+    const MassBalance& balance = r.mass_balance;
+    EXPECT_NEAR(balance.inflow, inflow.mean(), 1e-6 * inflow.mean()) << scenario.name << " " << network_name;
+    EXPECT_NEAR(balance.outflow, balance.inflow - balance.storage, 1e-9 * inflow.mean())
+        << scenario.name << " " << network_name;
+    EXPECT_LT(balance.relative_imbalance(), 1e-6) << scenario.name << " " << network_name;
+    std::printf("measured: %s %s |outflow/inflow - 1| = %.2e, stored %.2e of the inflow\n", scenario.name,
+                network_name.c_str(), balance.relative_imbalance(), balance.storage / balance.inflow);
     const VesselSummary root = summarize(r).front();
     std::printf(
         "%-13s %-15s %2d periods  p %6.1f/%6.1f  pulse %5.1f  mean %6.1f mmHg  q %5.2f mL/s  "

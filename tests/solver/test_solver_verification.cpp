@@ -129,10 +129,11 @@ TEST_F(SolverVerification, LinearWaveSpeedFromPulseArrival) {
     SimulationOptions options;
     options.initial_state = InitialState::kRest;
     options.fixed_periods = 1;
+    options.max_samples_per_period = 1 << 20;  // every step, for the peak times
     const SimulationResult r =
         simulate(single_vessel(length_cm, r_cm, r_cm), p, pulse_inflow(0.2, 0.02, 0.2), options);
-    const double travel =
-        peak_time(r.vessels[0].series[2].q, r.dt_s) - peak_time(r.vessels[0].series[0].q, r.dt_s);
+    const double travel = peak_time(r.vessels[0].series[2].q, r.sample_dt_s) -
+                          peak_time(r.vessels[0].series[0].q, r.sample_dt_s);
     // The pulse spans ~200 grid points, so the scheme's phase error is ~1e-4; the nonlinear speed-up
     // (u ± c − c0)/c0 is ~6e-4 at the peak (u/c0 = 5e-4); the peak time is resolved to ~1e-4 of the
     // travel time by the parabola; 0.2% covers them.
@@ -171,6 +172,7 @@ TEST_F(SolverVerification, SecondOrderConvergenceOnSmoothProblem) {
     options.fixed_periods = 1;
     options.n_steps_per_period = n_steps;
     options.record_point_means = false;
+    options.max_samples_per_period = 1 << 20;  // every step, to compare levels at equal times
     return simulate(network, pp, inflow, options);
   };
   const int n0 = 1000;
@@ -248,26 +250,30 @@ TEST_F(SolverVerification, MassConservationAtJunctionAndOverTheCycle) {
   const InflowWaveform inflow = harmonic_inflow(0.8);
   const SimulationResult r = simulate(network, p, inflow);
   const PointSeries& parent = r.vessels[0].series[2];
+  const auto [p_lo, p_hi] = std::minmax_element(parent.p.begin(), parent.p.end());
+  const double pulse = *p_hi - *p_lo;
+  double worst_jump = 0.0;
   for (std::size_t m = 0; m < parent.q.size(); ++m) {
     double out = 0.0, scale = 1.0 + std::abs(parent.q[m]);
     for (int d = 1; d <= 2; ++d) {
       out += r.vessels[d].series[0].q[m];
       scale += std::abs(r.vessels[d].series[0].q[m]);
-      // Static pressure continuity is solved exactly (the areas follow from the common pressure).
-      ASSERT_NEAR(r.vessels[d].series[0].p[m], parent.p[m], 1e-9 * parent.p[m]);
+      worst_jump = std::max(worst_jump, std::abs(r.vessels[d].series[0].p[m] - parent.p[m]));
     }
     // The junction Newton tolerance is 1e-10 of the flow scale.
     ASSERT_NEAR(parent.q[m], out, 1e-9 * scale) << "step " << m;
   }
+  // The junction solves static pressure continuity with the characteristics; the end areas then
+  // follow the half-cell volume balance (solver/boundary.h), which differs from the characteristics'
+  // areas by their first-order truncation: measured 1.2e-5 of the pulse pressure here, held to 1e-4.
+  std::printf("measured: junction pressure jump at most %.2e of the pulse pressure\n", worst_jump / pulse);
+  EXPECT_LT(worst_jump, 1e-4 * pulse);
   const double q_in = mean_of(r.vessels[0].series[0].q);
   // Sampled mean of the piecewise-linear input vs its exact mean: O(Δt²) ~ 1e-8 relative.
   EXPECT_NEAR(q_in, inflow.mean(), 1e-6 * inflow.mean());
-  double q_out = 0.0;
-  for (int d = 1; d <= 2; ++d) q_out += mean_of(r.vessels[d].series[2].q);
-  // Over a periodic cycle the stored volume returns to its start; the residual change per period is
-  // bounded by the periodicity tolerance (1e-4 of the pulse) times the network's compliance, ~1e-5
-  // of the mean flow here; 1e-3 leaves room.
-  EXPECT_NEAR(q_out, q_in, 1e-3 * q_in);
+  // Over a periodic cycle the stored volume returns to its start (test_solver_mass_balance holds
+  // the scheme to round-off); here the outflow equals the inflow less what the last period stored.
+  EXPECT_NEAR(r.mass_balance.outflow, r.mass_balance.inflow - r.mass_balance.storage, 1e-9 * q_in);
 }
 
 TEST_F(SolverVerification, JunctionNewtonConvergesForTrifurcation) {
@@ -288,9 +294,10 @@ TEST_F(SolverVerification, JunctionNewtonConvergesForTrifurcation) {
         const PointSeries& s = r.vessels[d].series[0];
         out += s.q[m];
         if (continuity == JunctionPressure::kTotal) {
+          // As for static continuity, up to the end areas' volume balance (see above).
           const double rho = p.blood.density_g_per_cm3;
           const double up = parent.q[m] / parent.a[m], ud = s.q[m] / s.a[m];
-          ASSERT_NEAR(s.p[m] + 0.5 * rho * ud * ud, parent.p[m] + 0.5 * rho * up * up, 1e-8 * parent.p[m]);
+          ASSERT_NEAR(s.p[m] + 0.5 * rho * ud * ud, parent.p[m] + 0.5 * rho * up * up, 1e-5 * parent.p[m]);
         }
       }
       ASSERT_NEAR(parent.q[m], out, 1e-9 * (1.0 + std::abs(parent.q[m]) * 2.0));

@@ -1,0 +1,136 @@
+// Mass conservation of the discrete solver on tapered vessels and trees, for both wall laws: the
+// network's outflow equals its inflow and every vessel passes on what it receives, over a periodic
+// cycle. The interior Lax–Wendroff update is conservative; the ends are made so by the half-cell
+// volume balance of solver/boundary.h (conserve_end_volumes). Without it the characteristics' first-
+// order truncation at tapered ends created or destroyed volume: +0.15% to +24% of the inflow on real
+// trees, and the tests below fail by orders of magnitude.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "pipeline/progress.h"
+#include "solver/inflow.h"
+#include "solver/parameters.h"
+#include "solver/simulation.h"
+#include "tests/solver/solver_test_util.h"
+
+namespace hepaflow::solver {
+namespace {
+
+using testing::murray_tree;
+using testing::single_vessel;
+
+class SolverMassBalance : public ::testing::Test {
+ protected:
+  void SetUp() override { Progress::set_quiet(true); }
+};
+
+InflowWaveform pulsatile_inflow(double mean_ml_s, double period_s) {
+  std::vector<double> t, q;
+  for (int i = 0; i <= 400; ++i) {
+    const double w = 2.0 * std::numbers::pi * i / 400.0;
+    t.push_back(period_s * i / 400.0);
+    q.push_back(mean_ml_s * (1.0 + 0.7 * std::sin(w) + 0.2 * std::sin(2.0 * w)));
+  }
+  return InflowWaveform(t, q, period_s);
+}
+
+// The paper's stiffness law (olufsen) or a sqrt_area wall of c0 ≈ 600 cm/s, Stokes friction, and the
+// periodicity test waiting until the volume stored over a period is below 1e-7 of what flowed in
+// (numerics.storage_tolerance, default 1e-6): what is left above that is the scheme's own imbalance.
+SolverParameters parameters(WallLaw law, OutletKind outlet) {
+  SolverParameters p =
+      law == WallLaw::kSqrtArea ? testing::sqrt_area_parameters(600.0, 0.2, 0.8) : SolverParameters{};
+  p.wall.law = law;
+  p.wall.p0_mmHg = 10.0;
+  p.flow.period_s = 0.8;
+  p.outlet.kind = outlet;
+  p.outlet.r1_dyn_s_per_cm5 = 2000.0;
+  p.outlet.r2_dyn_s_per_cm5 = 20000.0;
+  p.outlet.c_cm5_per_dyn = 1e-5;
+  p.outlet.resistance_dyn_s_per_cm5 = 20000.0;
+  p.numerics.storage_tolerance = 1e-7;
+  p.numerics.max_periods = 400;
+  return p;
+}
+
+const char* law_name(WallLaw law) { return law == WallLaw::kOlufsen ? "olufsen" : "sqrt_area"; }
+
+// Checks the network's and every vessel's balance; `label` names the case in failures.
+void expect_conserved(const Network& network, const SimulationResult& r, const std::string& label) {
+  const double inflow = r.mass_balance.inflow;
+  ASSERT_GT(inflow, 0.0) << label;
+  // The discrete identity, whatever the periodicity: inflow − outflow = storage, to round-off (the
+  // junctions' Kirchhoff residual is below 1e-10 of the flow scale; sums over ~1e4 steps).
+  EXPECT_NEAR(r.mass_balance.inflow - r.mass_balance.outflow, r.mass_balance.storage, 1e-9 * inflow) << label;
+  // The bounds in the periodic state: the network to 1e-6, each vessel to 1e-6 of the inflow.
+  EXPECT_LT(r.mass_balance.relative_imbalance(), 1e-6) << label;
+  double worst = 0.0;
+  for (const VesselResult& v : r.vessels) worst = std::max(worst, std::abs(v.mean_q_in - v.mean_q_out));
+  EXPECT_LT(worst, 1e-6 * inflow) << label;
+  std::printf(
+      "measured: %-34s %3zu vessels %3d periods  |out/in - 1| %.2e  worst vessel |in - out| %.2e of "
+      "the inflow\n",
+      label.c_str(), network.vessels.size(), r.n_periods, r.mass_balance.relative_imbalance(),
+      worst / inflow);
+}
+
+TEST_F(SolverMassBalance, SingleTaperedVesselsNarrowingAndWidening) {
+  for (WallLaw law : {WallLaw::kOlufsen, WallLaw::kSqrtArea}) {
+    for (auto [r_in, r_out] : {std::pair{0.3, 0.15}, std::pair{0.15, 0.3}}) {
+      const SolverParameters p = parameters(law, OutletKind::kRcr);
+      const Network network = single_vessel(10.0, r_in, r_out);
+      const SimulationResult r = simulate(network, p, pulsatile_inflow(3.0, p.flow.period_s));
+      expect_conserved(network, r,
+                       std::string(law_name(law)) + (r_in > r_out ? " narrowing" : " widening") + " vessel");
+    }
+  }
+}
+
+TEST_F(SolverMassBalance, TaperHeavyTreeWithEveryOutletKind) {
+  // 15 vessels each tapering to 60% of its inlet radius (real centerlines give such vessels where a
+  // radius estimate falls along a vessel), 12 radii long.
+  const Network network = murray_tree("tapered", 0.5, 7, 12.0, 0.6);
+  for (WallLaw law : {WallLaw::kOlufsen, WallLaw::kSqrtArea}) {
+    for (OutletKind outlet : {OutletKind::kRcr, OutletKind::kStructuredTree}) {
+      SolverParameters p = parameters(law, outlet);
+      p.outlet.r1_dyn_s_per_cm5 = 20000.0;
+      p.outlet.r2_dyn_s_per_cm5 = 200000.0;
+      p.outlet.c_cm5_per_dyn = 1e-6;
+      p.outlet.r_min_cm = 0.02;
+      p.outlet.lrr = 20.0;
+      const SimulationResult r = simulate(network, p, pulsatile_inflow(4.0, p.flow.period_s));
+      expect_conserved(network, r,
+                       std::string(law_name(law)) +
+                           (outlet == OutletKind::kRcr ? " RCR" : " structured-tree") + " tapered tree");
+    }
+  }
+}
+
+TEST_F(SolverMassBalance, IdentityHoldsInEveryPeriodNotOnlyWhenPeriodic) {
+  // Two periods from rest, far from periodic: the stored volume is large, and inflow − outflow still
+  // equals it to round-off.
+  const SolverParameters p = parameters(WallLaw::kOlufsen, OutletKind::kRcr);
+  const Network network = murray_tree("tapered", 0.5, 7, 12.0, 0.6);
+  SimulationOptions options;
+  options.initial_state = InitialState::kRest;
+  options.fixed_periods = 2;
+  const SimulationResult r = simulate(network, p, pulsatile_inflow(4.0, p.flow.period_s), options);
+  const MassBalance& b = r.mass_balance;
+  EXPECT_GT(std::abs(b.storage), 1e-3 * b.inflow);  // far from periodic indeed
+  // Round-off and the junctions' Kirchhoff residual (1e-10 of the flow scale) only.
+  EXPECT_NEAR(b.inflow - b.outflow, b.storage, 1e-9 * b.inflow);
+  double per_vessel = 0.0;
+  for (const VesselResult& v : r.vessels) {
+    per_vessel =
+        std::max(per_vessel, std::abs(v.mean_q_in - v.mean_q_out - v.volume_change_cm3 / p.flow.period_s));
+  }
+  EXPECT_LT(per_vessel, 1e-10 * b.inflow);
+}
+
+}  // namespace
+}  // namespace hepaflow::solver
