@@ -36,12 +36,14 @@ SimulationResult timed(double& cpu_s, F&& run) {
 void report(const char* name, const Network& network, const SimulationResult& r, double cpu_s) {
   const SimulationTimings& t = r.timings;
   const double stepping = t.interior_s + t.junctions_s + t.outlets_s + t.other_s;
-  const double setup = r.wall_time_s - stepping;
+  const double setup = t.setup_s;
   std::printf(
       "%-34s %3zu vessels %2zu outlets  %2d periods  %5d steps/period  CPU %6.3f s (wall %6.3f s)"
       "  wall per period %6.4f s\n",
       name, network.vessels.size(), network.terminal_ids().size(), r.n_periods, r.n_steps_per_period, cpu_s,
       r.wall_time_s, stepping / r.n_periods);
+  std::printf("%34s mass balance |outflow/inflow - 1| %.1e; memory estimate %.0f MB\n", "",
+              r.mass_balance.relative_imbalance(), r.plan.memory_bytes / 1e6);
   std::printf(
       "%34s wall: set-up %5.1f%%  interior %5.1f%%  junctions %5.1f%%  outlets+convolution %5.1f%%  other "
       "%5.1f%%\n",
@@ -67,6 +69,19 @@ int main(int argc, char** argv) {
   const SolverParameters pv = read_parameters(data / "params/healthy_hlhs/portal_vein.toml");
   const InflowWaveform ha_inflow = read_inflow(data / "inflow/hlhs_hepatic_artery.csv", ha.flow.period_s);
   const InflowWaveform pv_inflow = read_inflow(data / "inflow/hlhs_portal_vein.csv", pv.flow.period_s);
+
+  // (0) The Olufsen group's 9-vessel case (sample_data/benchmarks/olufsen_9_vessel; its reference C
+  // code takes 70.1 s on one core) to the periodic solution.
+  {
+    const std::filesystem::path dir = data / "benchmarks/olufsen_9_vessel";
+    const SolverParameters p = read_parameters(dir / "params.toml");
+    const InflowWaveform q = read_inflow(dir / "inflow.csv", p.flow.period_s);
+    const Network network = read_network(dir / "network.json");
+    double cpu = 0.0;
+    const SimulationResult r = timed(cpu, [&] { return simulate(network, p, q); });
+    report("(0) Olufsen 9-vessel case", network, r, cpu);
+    std::printf("%34s reference C/Fortran code: 70.1 s on one core (%.0fx)\n", "", 70.1 / cpu);
+  }
 
   // (a) 9 vessels, 5 structured-tree outlets, 8 periods.
   const Network small = testing::murray_tree("small", 0.3, 4);
