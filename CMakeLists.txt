@@ -34,10 +34,10 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 find_package(VTK 9.1 REQUIRED COMPONENTS
   CommonCore CommonDataModel CommonTransforms IOXML IOLegacy IOGeometry IOPLY
-  FiltersCore FiltersGeneral FiltersModeling FiltersSources ImagingCore ImagingGeneral)
+  FiltersCore FiltersGeneral FiltersModeling FiltersSources ImagingCore ImagingGeneral ImagingStencil)
 find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONIFTI ITKIONRRD ITKIOMeta
   ITKIOGDCM ITKImageIntensity ITKThresholding ITKLabelMap ITKConnectedComponents
-  ITKBinaryMathematicalMorphology ITKMathematicalMorphology ITKImageGrid ITKSmoothing)
+  ITKBinaryMathematicalMorphology ITKMathematicalMorphology ITKImageGrid ITKSmoothing ITKDistanceMap)
 find_package(CGAL 5.5 REQUIRED)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(assimp 5.2 REQUIRED)

@@ -1,9 +1,11 @@
 #include "centerlines/centerlines.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <numeric>
 #include <string>
 #include <utility>
 
@@ -108,6 +110,271 @@ std::vector<Point3> read_outlet_points(const std::filesystem::path& file) {
   return points;
 }
 
+// A place where centerlines may start or stop: an opening (boundary loop) or a skeleton tip.
+struct Candidate {
+  End end;
+  Point3 position_mm{};    // the opening's centre, or where the line to the tip ends (closed_end)
+  double radius_mm = 0.0;  // the opening's radius, or the inscribed radius there
+  int inlet_vertex = -1;   // the Voronoi vertex where lines start if this is the inlet
+  std::string name;
+};
+
+Candidate opening_candidate(const OpenEnd& opening, const VoronoiGraph& graph) {
+  Candidate c;
+  c.end = open_end(opening, graph);
+  c.position_mm = opening.centre_mm;
+  c.radius_mm = opening.radius_mm;
+  c.inlet_vertex = c.end.voronoi_idx;
+  c.name = "outlet at the opening centred " + point_text(opening.centre_mm);
+  return c;
+}
+
+Candidate tip_candidate(const VoronoiGraph& graph, int tip, int closed_end_vertex) {
+  Candidate c;
+  c.end.voronoi_idx = tip;
+  c.end.is_tip = true;
+  c.position_mm = graph.positions_mm[static_cast<std::size_t>(closed_end_vertex)];
+  c.radius_mm = graph.radius_mm[static_cast<std::size_t>(closed_end_vertex)];
+  c.inlet_vertex = closed_end_vertex;
+  c.name = "outlet at the skeleton tip " + point_text(graph.positions_mm[static_cast<std::size_t>(tip)]);
+  return c;
+}
+
+// The skeleton tips reachable from `root`, as candidates (lines to them end at their closed ends).
+// `root_end` is covered with the root (see skeleton_tips).
+std::vector<Candidate> tip_candidates(const VoronoiGraph& graph, int root, const CenterlineOptions& options,
+                                      const std::vector<int>& root_end = {}) {
+  const TipOptions tip_options{options.tip_coverage_radii, options.tip_min_branch_radii};
+  const PathTree tree = minimal_path_tree(graph, root);
+  std::vector<Candidate> tips;
+  for (int tip :
+       skeleton_tips(graph, root, tip_options, std::numeric_limits<std::size_t>::max(), nullptr, root_end)) {
+    const std::vector<int> path = backtrack(tree, tip);
+    tips.push_back(tip_candidate(graph, tip, path[closed_end(graph, path, options)]));
+  }
+  return tips;
+}
+
+// Every end of a closed surface. The farthest tip from any root is an end of the skeleton; grown again
+// from that end, the tips are all the other ends (an end near the first root would have been hidden by
+// the root's coverage).
+std::vector<Candidate> closed_surface_ends(const VoronoiGraph& graph, const CenterlineOptions& options,
+                                           const std::filesystem::path& surface_file) {
+  int widest = 0;
+  for (std::size_t v = 1; v < graph.n_vertices(); ++v) {
+    if (graph.radius_mm[v] > graph.radius_mm[static_cast<std::size_t>(widest)]) widest = static_cast<int>(v);
+  }
+  const TipOptions tip_options{options.tip_coverage_radii, options.tip_min_branch_radii};
+  std::vector<std::vector<int>> first_branches;
+  const std::vector<int> first_tips = skeleton_tips(graph, widest, tip_options, 1, &first_branches);
+  require(!first_tips.empty(), surface_file, "surface",
+          "has no skeleton tips: no end to start the centerlines from (is the surface inside-out or "
+          "without any vessel-like part?)");
+  const std::vector<int>& first_path = first_branches.front();
+  const std::size_t first_end_idx = trimmed_end(graph, first_path, options.tip_coverage_radii);
+  const int first_end = first_path[first_end_idx];
+  std::vector<Candidate> ends{
+      tip_candidate(graph, first_tips.front(), first_path[closed_end(graph, first_path, options)])};
+  // The first tip's rounded end, beyond the new root, is covered: its other corners are no outlets.
+  const std::vector<int> first_cap(first_path.begin() + static_cast<std::ptrdiff_t>(first_end_idx),
+                                   first_path.end());
+  for (Candidate& c : tip_candidates(graph, first_end, options, first_cap)) ends.push_back(std::move(c));
+  return ends;
+}
+
+// Every end of a surface with openings: the openings, and the skeleton tips grown from the widest
+// opening that lie in none of the openings' caps (a clipped vessel tree ends in both: cut branches
+// and closed tips).
+std::vector<Candidate> open_surface_ends(const CappedSurface& capped, const VoronoiGraph& graph,
+                                         const CenterlineOptions& options) {
+  std::vector<Candidate> ends;
+  for (const OpenEnd& opening : capped.ends) ends.push_back(opening_candidate(opening, graph));
+  const auto widest = std::max_element(ends.begin(), ends.end(), [](const Candidate& a, const Candidate& b) {
+    return a.radius_mm < b.radius_mm;
+  });
+  if (widest->end.voronoi_idx < 0) return ends;
+  const std::size_t n_openings = ends.size();
+  for (Candidate& tip : tip_candidates(graph, widest->end.voronoi_idx, options)) {
+    bool in_a_cap = false;
+    for (std::size_t e = 0; e < n_openings; ++e) {
+      in_a_cap =
+          in_a_cap || distance_mm(graph.positions_mm[static_cast<std::size_t>(tip.end.voronoi_idx)],
+                                  ends[e].position_mm) <= options.tip_coverage_radii * ends[e].radius_mm;
+    }
+    if (!in_a_cap) ends.push_back(std::move(tip));
+  }
+  return ends;
+}
+
+void warn(CenterlineResult& result, const std::string& text) {
+  result.warnings.push_back(text);
+  Progress::note("centerlines: warning: " + text);
+}
+
+// The length (mm) of the trunk that the lines from `ends[from]` to every other end share: a tree's
+// inlet has one (the portal trunk), while a wide end that is no inlet (a stub where overlapping parts
+// meet, a confluence's bulge) has lines parting at once. Ends within two of its radii are its own cap.
+double shared_trunk_mm(const std::vector<Candidate>& ends, const VoronoiGraph& graph, std::size_t from) {
+  const PathTree tree = minimal_path_tree(graph, ends[from].inlet_vertex);
+  std::vector<int> trunk;
+  bool first = true;
+  for (std::size_t e = 0; e < ends.size(); ++e) {
+    if (e == from || distance_mm(ends[e].position_mm, ends[from].position_mm) < 2.0 * ends[from].radius_mm)
+      continue;
+    const std::vector<int> path = backtrack(tree, ends[e].end.voronoi_idx);
+    if (path.empty()) continue;
+    if (first) {
+      trunk = path;
+      first = false;
+      continue;
+    }
+    std::size_t common = 0;
+    while (common < trunk.size() && common < path.size() && trunk[common] == path[common]) ++common;
+    trunk.resize(common);
+  }
+  double length_mm = 0.0;
+  for (std::size_t i = 1; i < trunk.size(); ++i) {
+    length_mm += distance_mm(graph.positions_mm[static_cast<std::size_t>(trunk[i - 1])],
+                             graph.positions_mm[static_cast<std::size_t>(trunk[i])]);
+  }
+  return length_mm;
+}
+
+// The widest closed end, unless the lines from it share no trunk (less than one of its radii): a wide
+// end that is no inlet (a stub where overlapping parts meet, a confluence's bulge). Then the widest of
+// the ends at least half as wide that has one.
+std::size_t end_with_a_trunk(const std::vector<Candidate>& ends, const VoronoiGraph& graph,
+                             std::size_t widest, CenterlineResult& result) {
+  constexpr double kWidthFraction = 0.5;
+  constexpr std::size_t kMostCandidates = 4;  // each costs a minimal-path tree over the skeleton
+  std::vector<std::size_t> order(ends.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return ends[a].radius_mm > ends[b].radius_mm; });
+  for (std::size_t k = 0; k < std::min(kMostCandidates, order.size()); ++k) {
+    const std::size_t e = order[k];
+    if (ends[e].radius_mm < kWidthFraction * ends[widest].radius_mm) break;
+    if (shared_trunk_mm(ends, graph, e) < ends[e].radius_mm) continue;
+    if (e != widest) {
+      const std::string text = "the widest end, at " + point_text(ends[widest].position_mm) +
+                               ", has no trunk shared by the lines; the inlet is the end at " +
+                               point_text(ends[e].position_mm) + " (give --inlet to choose)";
+      warn(result, text);
+    }
+    return e;
+  }
+  return widest;
+}
+
+struct EndChoice {
+  End inlet;
+  std::vector<End> outlets;
+  std::vector<std::string> names;
+  PathTree from_inlet;  // minimal paths from the inlet's vertex
+};
+
+// The inlet and the outlets. The inlet is the end nearest the --inlet seed, or without one the widest
+// opening (the trunk where a clipped tree enters its organ) or, on a closed surface, the widest end.
+// Outlets are the other ends (or the --outlets points), less those that are the inlet's own cap: no
+// outlet within tip_min_branch_radii of the inlet's radius along the skeleton, or within two inlet
+// radii of the inlet in space, and none twice.
+EndChoice choose_ends(const CappedSurface& capped, const VoronoiGraph& graph,
+                      const CenterlineOptions& options, const std::filesystem::path& surface_file,
+                      CenterlineResult& result) {
+  std::vector<Candidate> ends = capped.ends.empty() ? closed_surface_ends(graph, options, surface_file)
+                                                    : open_surface_ends(capped, graph, options);
+  result.n_closed_ends = static_cast<std::size_t>(
+      std::count_if(ends.begin(), ends.end(), [](const Candidate& c) { return c.end.is_tip; }));
+  std::size_t inlet_idx = 0;
+  if (options.inlet.empty()) {
+    for (std::size_t e = 1; e < ends.size(); ++e) {
+      const bool opening = !ends[e].end.is_tip, best_opening = !ends[inlet_idx].end.is_tip;
+      if (opening != best_opening ? opening : ends[e].radius_mm > ends[inlet_idx].radius_mm) inlet_idx = e;
+    }
+    if (capped.ends.empty()) inlet_idx = end_with_a_trunk(ends, graph, inlet_idx, result);
+  } else {
+    const Point3 seed{options.inlet[0], options.inlet[1], options.inlet[2]};
+    for (std::size_t e = 1; e < ends.size(); ++e) {
+      if (distance_mm(ends[e].position_mm, seed) < distance_mm(ends[inlet_idx].position_mm, seed))
+        inlet_idx = e;
+    }
+    const double snapped_mm = distance_mm(ends[inlet_idx].position_mm, seed);
+    if (snapped_mm > 2.0 * ends[inlet_idx].radius_mm) {
+      char text[256];
+      std::snprintf(text, sizeof text, "the --inlet seed lies %.3g mm (%.2g radii) from the nearest end, at ",
+                    snapped_mm, snapped_mm / ends[inlet_idx].radius_mm);
+      warn(result, text + point_text(ends[inlet_idx].position_mm) + ", which is taken as the inlet");
+    }
+  }
+  const Candidate& inlet_end = ends[inlet_idx];
+  EndChoice choice;
+  choice.inlet = inlet_end.end;
+  if (inlet_end.end.is_tip) choice.inlet.voronoi_idx = inlet_end.inlet_vertex;
+  require(choice.inlet.voronoi_idx >= 0, surface_file, "inlet at " + point_text(inlet_end.position_mm),
+          "has no inner Voronoi vertex (is the opening degenerate?)");
+  choice.from_inlet = minimal_path_tree(graph, choice.inlet.voronoi_idx);
+
+  if (!options.outlets.empty()) {
+    const std::vector<Point3> points = read_outlet_points(options.outlets);
+    for (std::size_t i = 0; i < points.size(); ++i) {
+      End end;
+      end.voronoi_idx = snap_to_axis(capped.mesh, graph, points[i]);
+      choice.outlets.push_back(end);
+      choice.names.push_back("outlet " + std::to_string(i) + " at " + point_text(points[i]));
+    }
+    return choice;
+  }
+  // A skeleton tip within the inlet's own sphere reach is the far side of the inlet's cap, not a
+  // branch: a line to it would run backwards out of the inlet (a real branch is at least
+  // tip_min_branch_radii of its parent long). The reach is measured along the skeleton, since a
+  // hairpin's far leg may lie close by in space, and in space from the inlet's point, since a spur on
+  // a wide cap may reach far along the skeleton while ending on the cap itself.
+  const double inlet_radius_mm =
+      std::max(inlet_end.radius_mm, graph.radius_mm[static_cast<std::size_t>(choice.inlet.voronoi_idx)]);
+  const double reach_mm =
+      options.tip_min_branch_radii * graph.radius_mm[static_cast<std::size_t>(choice.inlet.voronoi_idx)];
+  auto skeleton_length_mm = [&](int tip) {
+    const std::vector<int> path = backtrack(choice.from_inlet, tip);
+    double length_mm = 0.0;
+    for (std::size_t i = 1; i < path.size(); ++i) {
+      length_mm += distance_mm(graph.positions_mm[static_cast<std::size_t>(path[i - 1])],
+                               graph.positions_mm[static_cast<std::size_t>(path[i])]);
+    }
+    return length_mm;
+  };
+  std::size_t n_at_inlet = 0, n_twice = 0;
+  std::vector<const Candidate*> kept;
+  for (std::size_t e = 0; e < ends.size(); ++e) {
+    if (e == inlet_idx) continue;
+    const Candidate& c = ends[e];
+    if (c.end.is_tip && (skeleton_length_mm(c.end.voronoi_idx) < reach_mm ||
+                         distance_mm(c.position_mm, inlet_end.position_mm) < 2.0 * inlet_radius_mm)) {
+      ++n_at_inlet;
+      continue;
+    }
+    // The same end found twice (one vertex, or ends closer than the smaller one's radius).
+    const bool twice = std::any_of(kept.begin(), kept.end(), [&](const Candidate* k) {
+      return k->end.voronoi_idx == c.end.voronoi_idx ||
+             distance_mm(k->position_mm, c.position_mm) < std::min(k->radius_mm, c.radius_mm);
+    });
+    if (twice) {
+      ++n_twice;
+      continue;
+    }
+    kept.push_back(&c);
+  }
+  if (n_at_inlet > 0) {
+    Progress::note("centerlines: " + std::to_string(n_at_inlet) +
+                   " skeleton tip(s) on the inlet's own cap left out (within two inlet radii of it)");
+  }
+  if (n_twice > 0)
+    Progress::note("centerlines: " + std::to_string(n_twice) + " end(s) found twice counted once");
+  for (const Candidate* c : kept) {
+    choice.outlets.push_back(c->end);
+    choice.names.push_back(c->name);
+  }
+  return choice;
+}
 }  // namespace
 
 void CenterlineOptions::check() const {
@@ -143,116 +410,11 @@ CenterlineResult compute_centerlines(const TriangleMesh& surface, const Centerli
   result.n_voronoi_edges = graph.n_edges();
 
   start = std::chrono::steady_clock::now();
-  const TipOptions tip_options{options.tip_coverage_radii, options.tip_min_branch_radii};
-  End inlet;
-  std::vector<End> outlets;
-  std::vector<std::string> outlet_names;
-  const bool explicit_outlets = !options.outlets.empty();
-  if (explicit_outlets) {
-    const std::vector<Point3> points = read_outlet_points(options.outlets);
-    for (std::size_t i = 0; i < points.size(); ++i) {
-      End end;
-      end.voronoi_idx = snap_to_axis(capped.mesh, graph, points[i]);
-      outlets.push_back(end);
-      outlet_names.push_back("outlet " + std::to_string(i) + " at " + point_text(points[i]));
-    }
-  }
-
-  if (!capped.ends.empty()) {
-    // Open surface: the ends are the boundary loops; the inlet is the loop nearest the seed, or the
-    // widest one.
-    std::size_t inlet_end = 0;
-    for (std::size_t e = 1; e < capped.ends.size(); ++e) {
-      const bool better = options.inlet.empty()
-                              ? capped.ends[e].radius_mm > capped.ends[inlet_end].radius_mm
-                              : distance_mm(capped.ends[e].centre_mm,
-                                            {options.inlet[0], options.inlet[1], options.inlet[2]}) <
-                                    distance_mm(capped.ends[inlet_end].centre_mm,
-                                                {options.inlet[0], options.inlet[1], options.inlet[2]});
-      if (better) inlet_end = e;
-    }
-    inlet = open_end(capped.ends[inlet_end], graph);
-    require(inlet.voronoi_idx >= 0, surface_file, "inlet at " + point_text(capped.ends[inlet_end].centre_mm),
-            "has no inner Voronoi vertex (is the opening degenerate?)");
-    if (!explicit_outlets) {
-      for (std::size_t e = 0; e < capped.ends.size(); ++e) {
-        if (e == inlet_end) continue;
-        outlets.push_back(open_end(capped.ends[e], graph));
-        outlet_names.push_back("outlet at the opening centred " + point_text(capped.ends[e].centre_mm));
-      }
-    }
-  } else {
-    // Closed surface. The farthest tip from any root is an end of the skeleton; grown again from that
-    // end, the tips are all the other ends (an end near the first root would have been hidden by the
-    // root's coverage). The inlet is the end nearest the seed, or without one the widest end. (Starting
-    // at the seed itself would make the capped end behind it an outlet, flowing backwards.)
-    int widest = 0;
-    for (std::size_t v = 1; v < graph.n_vertices(); ++v) {
-      if (graph.radius_mm[v] > graph.radius_mm[widest]) widest = static_cast<int>(v);
-    }
-    std::vector<std::vector<int>> first_branches;
-    const std::vector<int> first_tips = skeleton_tips(graph, widest, tip_options, 1, &first_branches);
-    require(!first_tips.empty(), surface_file, "surface",
-            "has no skeleton tips: cannot place the inlet (give --inlet)");
-    const std::vector<int>& first_path = first_branches.front();
-    const std::size_t first_end_idx = trimmed_end(graph, first_path, options.tip_coverage_radii);
-    const int first_end = first_path[first_end_idx];
-    std::vector<int> tips{first_tips.front()};
-    std::vector<int> tip_ends{first_path[closed_end(graph, first_path, options)]};
-    const PathTree tree = minimal_path_tree(graph, first_end);
-    // The first tip's rounded end, beyond the new root, is covered: its other corners are no outlets.
-    const std::vector<int> first_cap(first_path.begin() + static_cast<std::ptrdiff_t>(first_end_idx),
-                                     first_path.end());
-    for (int tip : skeleton_tips(graph, first_end, tip_options, std::numeric_limits<std::size_t>::max(),
-                                 nullptr, first_cap)) {
-      const std::vector<int> path = backtrack(tree, tip);
-      tips.push_back(tip);
-      tip_ends.push_back(path[closed_end(graph, path, options)]);
-    }
-    std::size_t inlet_tip = 0;
-    for (std::size_t t = 1; t < tips.size(); ++t) {
-      const bool better = options.inlet.empty()
-                              ? graph.radius_mm[tip_ends[t]] > graph.radius_mm[tip_ends[inlet_tip]]
-                              : distance_mm(graph.positions_mm[tip_ends[t]],
-                                            {options.inlet[0], options.inlet[1], options.inlet[2]}) <
-                                    distance_mm(graph.positions_mm[tip_ends[inlet_tip]],
-                                                {options.inlet[0], options.inlet[1], options.inlet[2]});
-      if (better) inlet_tip = t;
-    }
-    inlet.voronoi_idx = tip_ends[inlet_tip];
-    if (!explicit_outlets) {
-      for (std::size_t t = 0; t < tips.size(); ++t) {
-        if (t == inlet_tip) continue;
-        End end;
-        end.voronoi_idx = tips[t];
-        end.is_tip = true;
-        outlets.push_back(end);
-        outlet_names.push_back("outlet at the skeleton tip " + point_text(graph.positions_mm[tips[t]]));
-      }
-    }
-  }
-  // A skeleton tip within the inlet's own sphere reach is the far side of the inlet's cap, not a
-  // branch: a line to it would run backwards out of the inlet. (A real branch is at least
-  // tip_min_branch_radii of its parent long.)
-  // The distance is measured along the skeleton: a hairpin's far leg may lie close by in space.
-  const PathTree from_inlet = minimal_path_tree(graph, inlet.voronoi_idx);
-  if (!explicit_outlets) {
-    const double reach_mm = options.tip_min_branch_radii * graph.radius_mm[inlet.voronoi_idx];
-    auto skeleton_length_mm = [&](int tip) {
-      const std::vector<int> path = backtrack(from_inlet, tip);
-      double length_mm = 0.0;
-      for (std::size_t i = 1; i < path.size(); ++i) {
-        length_mm += distance_mm(graph.positions_mm[path[i - 1]], graph.positions_mm[path[i]]);
-      }
-      return length_mm;
-    };
-    for (std::size_t o = outlets.size(); o-- > 0;) {
-      if (outlets[o].is_tip && skeleton_length_mm(outlets[o].voronoi_idx) < reach_mm) {
-        outlets.erase(outlets.begin() + static_cast<std::ptrdiff_t>(o));
-        outlet_names.erase(outlet_names.begin() + static_cast<std::ptrdiff_t>(o));
-      }
-    }
-  }
+  const EndChoice ends = choose_ends(capped, graph, options, surface_file, result);
+  const End& inlet = ends.inlet;
+  const std::vector<End>& outlets = ends.outlets;
+  const std::vector<std::string>& outlet_names = ends.names;
+  const PathTree& from_inlet = ends.from_inlet;
   require(!outlets.empty(), surface_file, "surface", "has no outlet besides the inlet");
   for (std::size_t o = 0; o < outlets.size(); ++o) {
     require(outlets[o].voronoi_idx >= 0, surface_file, outlet_names[o], "has no inner Voronoi vertex");

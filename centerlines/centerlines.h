@@ -78,6 +78,8 @@ struct CenterlineResult {
   std::size_t n_voronoi_vertices = 0;
   std::size_t n_voronoi_edges = 0;
   std::size_t n_open_ends = 0;
+  std::size_t n_closed_ends = 0;      // skeleton tips taken as ends
+  std::vector<std::string> warnings;  // also printed: a far --inlet seed, ends dropped at the inlet
   CenterlineTimings timings;
 };
 

@@ -7,14 +7,34 @@
 #include "pipeline/error.h"
 #include "pipeline/manifest.h"
 #include "pipeline/options.h"
+#include "segmentation/surface_union.h"
 
 namespace hepaflow {
 
 ImportResult run_import(const std::vector<std::filesystem::path>& inputs, const std::filesystem::path& output,
-                        const ImportOptions& options, bool allow_open) {
+                        const ImportOptions& options, bool allow_open,
+                        const std::optional<double>& union_voxel_mm) {
   const auto start = std::chrono::steady_clock::now();
   ImportResult result;
-  const TriangleMesh mesh = import_surfaces(inputs, options, allow_open, &result.report);
+  TriangleMesh mesh;
+  if (union_voxel_mm) {
+    // Overlapping parts: each read and checked on its own, then united on voxels.
+    std::vector<TriangleMesh> parts;
+    for (const auto& file : inputs) {
+      parts.push_back(import_surface(file, options, false));
+      result.parts_volume_mm3.push_back(signed_volume_mm3(parts.back()));
+    }
+    SurfaceUnionOptions union_options;
+    union_options.voxel_mm = *union_voxel_mm;
+    mesh = surface_union(parts, union_options, "union of " + std::to_string(inputs.size()) + " surfaces");
+  } else {
+    mesh = import_surfaces(inputs, options, allow_open, &result.report);
+    // Parts that cross each other cannot be oriented as one surface: orienting them flips one part
+    // inside-out, and everything downstream would measure it inverted.
+    require(allow_open || signed_volume_mm3(mesh) > 0.0, output, "surface",
+            "the merged surface encloses a negative volume (inside-out): the parts overlap or cross; unite "
+            "them with --union");
+  }
   write_surface(output, mesh);
   result.n_vertices = mesh.vertices_mm.size();
   result.n_triangles = mesh.triangles.size();
@@ -25,6 +45,8 @@ ImportResult run_import(const std::vector<std::filesystem::path>& inputs, const 
   record.stage = "import";
   record.options = options_to_json(options);
   record.options["allow_open"] = allow_open;
+  record.options["union_voxel_mm"] =
+      union_voxel_mm ? nlohmann::json(*union_voxel_mm) : nlohmann::json(nullptr);
   record.input_sha256 = hash_inputs(inputs);
   record.outputs = {output.filename().string()};
   record.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -54,6 +76,8 @@ void setup_import_command(CLI::App& app) {
     ImportOptions options;
     bool no_repair = false;
     bool allow_open = false;
+    bool unite = false;
+    double union_voxel_mm = 0.3;
   };
   auto state = std::make_shared<State>();
   app.add_option("surfaces", state->inputs, "surface files (.stl .obj .ply .off .vtk .vtp), merged into one")
@@ -64,11 +88,26 @@ void setup_import_command(CLI::App& app) {
   app.add_flag("--no-repair", state->no_repair, "refuse a surface with holes or non-manifold vertices");
   app.add_flag("--allow-open", state->allow_open,
                "accept an open surface (vessel ends cut open); its boundary loops are kept");
+  app.add_flag("--union", state->unite,
+               "the files are overlapping closed parts of one tree: return their union (voxelised at "
+               "--union-voxel-mm, then contoured and smoothed)");
+  app.add_option("--union-voxel-mm", state->union_voxel_mm, "voxel edge for --union, mm")
+      ->capture_default_str();
   app.callback([state] {
     ImportOptions options = state->options;
     if (state->no_repair) options.repair = false;
-    const ImportResult result = run_import(state->inputs, state->output, options, state->allow_open);
+    require(!(state->unite && state->allow_open),
+            "--union needs closed parts: it cannot go with --allow-open");
+    const ImportResult result =
+        run_import(state->inputs, state->output, options, state->allow_open,
+                   state->unite ? std::optional<double>(state->union_voxel_mm) : std::nullopt);
     std::printf("%s\n", import_summary(state->output, result).c_str());
+    if (state->unite) {
+      double sum = 0.0;
+      for (double v : result.parts_volume_mm3) sum += v;
+      std::printf("union: %.6g mm^3 from parts of %.6g mm^3 in all (their overlap counted once)\n",
+                  result.volume_mm3, sum);
+    }
   });
 }
 

@@ -82,14 +82,16 @@ StructureSpec read_structure_table(const toml::value& node, const std::filesyste
   require(node.is_table(), file, item, "must be a table with name, window or label, seeds...");
   const toml::table& table = node.as_table();
   static const std::set<std::string> kKeys = {"name",       "window",     "label",      "seeds",
-                                              "roi_min_mm", "roi_max_mm", "cut_planes", "half_maximum"};
+                                              "roi_min_mm", "roi_max_mm", "cut_planes", "half_maximum",
+                                              "input",      "clip"};
   for (const auto& [key, value] : table) {
     std::string key_item = item;
     key_item += '.';
     key_item += key;
     require(kKeys.count(key) > 0, file, key_item,
-            "unknown key (known keys: cut_planes, half_maximum, label, name, roi_max_mm, roi_min_mm, seeds, "
-            "window)");
+            "unknown key (known keys: clip, cut_planes, half_maximum, input, label, name, roi_max_mm, "
+            "roi_min_mm, "
+            "seeds, window)");
   }
   StructureSpec structure;
   require(table.count("name") > 0, file, item, "needs a name");
@@ -123,6 +125,26 @@ StructureSpec read_structure_table(const toml::value& node, const std::filesyste
   }
   if (table.count("half_maximum") > 0)
     structure.half_maximum = toml_get<bool>(table, "half_maximum", file, named);
+  if (table.count("input") > 0) {
+    const auto k = toml_get<std::int64_t>(table, "input", file, named);
+    require(k >= 1, file, named + ".input", "must be the position (1, 2, ...) of one of the stage's inputs");
+    structure.input_idx = static_cast<std::size_t>(k - 1);
+  }
+  if (table.count("clip") > 0) {
+    const toml::value& clip = table.at("clip");
+    const std::string clip_item = named + ".clip";
+    require(clip.is_table() && clip.as_table().count("tissue") > 0, file, clip_item,
+            "must be a table { tissue = \"liver\", margin_mm = 10 }");
+    for (const auto& [key, value] : clip.as_table()) {
+      require(key == "tissue" || key == "margin_mm", file, clip_item + "." + key,
+              "unknown key (known keys: margin_mm, tissue)");
+    }
+    ClipSpec spec;
+    spec.tissue = toml_get<std::string>(clip.as_table(), "tissue", file, clip_item);
+    if (clip.as_table().count("margin_mm") > 0)
+      spec.margin_mm = toml_get<double>(clip.as_table(), "margin_mm", file, clip_item);
+    structure.clip = spec;
+  }
   if (table.count("cut_planes") > 0) {
     const toml::value& planes = table.at("cut_planes");
     require(planes.is_array(), file, named + ".cut_planes", "must be an array of {point_mm, normal} tables");
@@ -191,6 +213,24 @@ void parse_half_maximum_argument(const std::string& text, std::vector<StructureS
   structure_named(structures, text, text).half_maximum = true;
 }
 
+void parse_from_argument(const std::string& text, std::vector<StructureSpec>& structures) {
+  auto [name, rest] = split_name(text, "NAME=K (K-th --input, from 1)");
+  const double k = parse_number(rest, text, "input position");
+  require(k >= 1.0 && k == std::round(k), "", "'" + text + "'", "the input position must be 1, 2, ...");
+  structure_named(structures, name, text).input_idx = static_cast<std::size_t>(k) - 1;
+}
+
+void parse_clip_argument(const std::string& text, std::vector<StructureSpec>& structures) {
+  auto [name, rest] = split_name(text, "NAME=TISSUE[:MARGIN_MM]");
+  ClipSpec clip;
+  const std::vector<std::string> parts = split(rest, ':');
+  if (parts.empty() || parts[0].empty() || parts.size() > 2)
+    throw Error("", "'" + text + "'", "expected NAME=TISSUE[:MARGIN_MM]");
+  clip.tissue = parts[0];
+  if (parts.size() == 2) clip.margin_mm = parse_number(parts[1], text, "margin");
+  structure_named(structures, name, text).clip = clip;
+}
+
 void SegmentOptions::check() const {
   require(!input.empty(), "segment needs an input volume (--input)");
   require(!output.empty(), "segment needs an output folder (--output)");
@@ -202,9 +242,27 @@ void SegmentOptions::check() const {
   std::set<std::string> names;
   for (const StructureSpec& s : structures) {
     require(names.insert(s.name).second, "", "structure " + s.name, "is defined twice");
-    require(
-        s.from_label_map == structures.front().from_label_map, "", "structure " + s.name,
-        "mixes label-map and intensity-window structures; one input is either a CT volume or a label map");
+    require(s.input_idx < input.size(), "", "structure " + s.name,
+            "comes from input " + std::to_string(s.input_idx + 1) + ", but only " +
+                std::to_string(input.size()) + " --input " + (input.size() == 1 ? "is" : "are") + " given");
+    for (const StructureSpec& other : structures) {
+      require(other.input_idx != s.input_idx || other.from_label_map == s.from_label_map, "",
+              "structure " + s.name,
+              "mixes label-map and intensity-window structures on one input; an input is either a CT "
+              "volume or a label map");
+    }
+  }
+  for (const StructureSpec& s : structures) {
+    if (!s.clip) continue;
+    const std::string item = "structure " + s.name;
+    require(names.count(s.clip->tissue) > 0 && s.clip->tissue != s.name, "", item,
+            "is clipped to '" + s.clip->tissue + "', which is not another of the structures");
+    require(std::isfinite(s.clip->margin_mm) && s.clip->margin_mm >= 0.0, "", item,
+            "the clip margin must be a non-negative number of mm");
+    for (const StructureSpec& t : structures) {
+      require(t.name != s.clip->tissue || !t.clip, "", item,
+              "is clipped to '" + t.name + "', which is itself clipped: clip to an unclipped structure");
+    }
   }
   require(tissue.empty() || names.count(tissue) > 0, "", "tissue",
           "names structure '" + tissue + "', which is not among the structures");
@@ -214,6 +272,10 @@ void read_segment_options(const toml::table& section, SegmentOptions& options,
                           const std::filesystem::path& file, const std::string& section_name,
                           const std::filesystem::path& base_dir) {
   toml::table flat = section;
+  // One input may be written as a plain path.
+  if (const auto found = flat.find("input"); found != flat.end() && found->second.is_string()) {
+    found->second = toml::array{found->second};
+  }
   const std::string item = section_name.empty() ? "structures" : section_name + ".structures";
   if (const auto found = flat.find("structures"); found != flat.end()) {
     require(found->second.is_array(), file, item, "must be an array of tables ([[" + item + "]])");
@@ -241,6 +303,8 @@ nlohmann::json segment_options_json(const SegmentOptions& options) {
     for (const auto& seed : s.seeds_mm) entry["seeds_mm"].push_back(triple_json(seed));
     if (s.roi) entry["roi_mm"] = {triple_json(s.roi->min_mm), triple_json(s.roi->max_mm)};
     if (!s.from_label_map) entry["half_maximum"] = s.half_maximum;
+    entry["input"] = s.input_idx + 1;
+    if (s.clip) entry["clip"] = {{"tissue", s.clip->tissue}, {"margin_mm", s.clip->margin_mm}};
     entry["cut_planes"] = nlohmann::json::array();
     for (const CutPlane& p : s.cut_planes) {
       entry["cut_planes"].push_back(
@@ -272,69 +336,189 @@ std::vector<std::filesystem::path> segment_outputs(const SegmentOptions& options
   return outputs;
 }
 
+namespace {
+
+// The stage's inputs, each read as a label map or as a volume as its structures ask, all on the
+// first input's grid.
+struct Inputs {
+  std::vector<LabelMap> label_maps;  // per input; empty for a volume
+  std::vector<Volume> volumes;       // per input; empty for a label map
+  std::vector<bool> is_label_map;
+  ImageGeometry geometry;  // the first input's
+};
+
+// `image` on the grid `onto`: each voxel takes the value of the source voxel nearest to its centre,
+// or `outside` beyond the source (label maps keep integer labels this way).
+template <class Pixel>
+Image<Pixel> resample_nearest(const Image<Pixel>& image, const ImageGeometry& onto, Pixel outside) {
+  Image<Pixel> out;
+  out.geometry = onto;
+  out.voxels.assign(onto.n_voxels(), outside);
+  std::array<std::size_t, 3> source{};
+  for (std::size_t k = 0; k < onto.size[2]; ++k) {
+    for (std::size_t j = 0; j < onto.size[1]; ++j) {
+      for (std::size_t i = 0; i < onto.size[0]; ++i) {
+        const auto centre = onto.physical_from_index(
+            {static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)});
+        if (image.geometry.nearest_voxel(centre, source)) {
+          out.voxels[onto.linear_idx(i, j, k)] =
+              image.voxels[image.geometry.linear_idx(source[0], source[1], source[2])];
+        }
+      }
+    }
+  }
+  return out;
+}
+
+Inputs read_inputs(const SegmentOptions& options) {
+  Inputs inputs;
+  const std::size_t n = options.input.size();
+  inputs.label_maps.resize(n);
+  inputs.volumes.resize(n);
+  inputs.is_label_map.assign(n, false);
+  std::vector<bool> used(n, false);
+  used[0] = true;  // the first input sets the grid even when no structure is cut from it
+  for (const StructureSpec& s : options.structures) {
+    used[s.input_idx] = true;
+    inputs.is_label_map[s.input_idx] = s.from_label_map;
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!used[k]) continue;
+    const std::filesystem::path& file = options.input[k];
+    ImageGeometry geometry;
+    if (inputs.is_label_map[k]) {
+      inputs.label_maps[k] = read_label_map(file);
+      geometry = inputs.label_maps[k].geometry;
+    } else {
+      inputs.volumes[k] = read_volume(file);
+      geometry = inputs.volumes[k].geometry;
+    }
+    if (k == 0) {
+      inputs.geometry = geometry;
+      continue;
+    }
+    if (same_grid(geometry, inputs.geometry)) continue;
+    Progress::note("segment: " + file.string() + " lies on another grid than " + options.input[0].string() +
+                   ": resampled onto it (nearest voxel)");
+    if (inputs.is_label_map[k]) {
+      inputs.label_maps[k] = resample_nearest<std::int32_t>(inputs.label_maps[k], inputs.geometry, 0);
+    } else {
+      const auto lowest = *std::min_element(inputs.volumes[k].voxels.begin(), inputs.volumes[k].voxels.end());
+      inputs.volumes[k] = resample_nearest<float>(inputs.volumes[k], inputs.geometry, lowest);
+    }
+  }
+  return inputs;
+}
+
+// The LPS centre of the box holding every voxel of the masks: where the QC slices cut the structures
+// (the volume's centre may miss a small vessel tree altogether).
+std::array<double, 3> masks_centre_mm(const std::map<std::string, Mask>& masks,
+                                      const ImageGeometry& geometry) {
+  std::array<double, 3> lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+  for (const auto& [name, mask] : masks) {
+    const ImageGeometry& g = mask.geometry;
+    for (std::size_t k = 0; k < g.size[2]; ++k) {
+      for (std::size_t j = 0; j < g.size[1]; ++j) {
+        for (std::size_t i = 0; i < g.size[0]; ++i) {
+          if (mask.voxels[g.linear_idx(i, j, k)] == 0) continue;
+          const std::array<double, 3> v{static_cast<double>(i), static_cast<double>(j),
+                                        static_cast<double>(k)};
+          for (int a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], v[a]);
+            hi[a] = std::max(hi[a], v[a]);
+          }
+        }
+      }
+    }
+  }
+  if (lo[0] > hi[0]) return volume_centre_mm(geometry);
+  return geometry.physical_from_index({0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])});
+}
+
+}  // namespace
+
 SegmentReport run_segment(const SegmentOptions& options) {
   options.check();
-  const bool labels = options.structures.front().from_label_map;
-  // The label map stays integer for selection; the QC pictures show it as grey values.
-  Volume volume;
-  LabelMap label_map;
-  if (labels) {
-    label_map = read_label_map(options.input);
-  } else {
-    volume = read_volume(options.input);
-  }
-  const ImageGeometry geometry = labels ? label_map.geometry : volume.geometry;
-  for (const StructureSpec& s : options.structures) check_structure(s, geometry, options.input);
+  Inputs inputs = read_inputs(options);
+  const ImageGeometry& geometry = inputs.geometry;
+  for (const StructureSpec& s : options.structures) check_structure(s, geometry, options.input[s.input_idx]);
 
-  SegmentReport report;
+  // Unclipped structures first: a clip needs its tissue's mask.
+  std::vector<const StructureSpec*> order;
+  for (const StructureSpec& s : options.structures) {
+    if (!s.clip) order.push_back(&s);
+  }
+  for (const StructureSpec& s : options.structures) {
+    if (s.clip) order.push_back(&s);
+  }
+  std::map<std::string, StructureReport> entries;
   std::map<std::string, Mask> masks;
   Progress progress("segment", options.structures.size());
-  for (const StructureSpec& s : options.structures) {
-    Mask mask = labels ? segment_structure(label_map, s, options.cleanup, options.input)
-                       : segment_structure(volume, s, options.cleanup, options.input);
-    const std::filesystem::path mask_file = options.output / (s.name + ".mask.nii.gz");
-    write_mask(mask_file, mask);
-    const TriangleMesh surface = extract_surface(mask, options.surface, "structure " + s.name);
-    write_surface_stl(options.output / (s.name + ".stl"), surface);
-    write_surface_vtp(options.output / (s.name + ".vtp"), surface);
-
+  for (const StructureSpec* structure : order) {
+    const StructureSpec& s = *structure;
+    const std::filesystem::path& input = options.input[s.input_idx];
+    const std::string item = "structure " + s.name;
+    Mask mask = inputs.is_label_map[s.input_idx]
+                    ? segment_structure(inputs.label_maps[s.input_idx], s, options.cleanup, input)
+                    : segment_structure(inputs.volumes[s.input_idx], s, options.cleanup, input);
     StructureReport entry;
     entry.name = s.name;
+    TriangleMesh surface;
+    if (s.clip) {
+      entry.n_voxels_before_clip = count_voxels(mask);
+      ClippedStructure clipped =
+          clip_structure(mask, masks.at(s.clip->tissue), *s.clip, options.surface, item);
+      mask = std::move(clipped.mask);
+      surface = std::move(clipped.surface);
+      entry.n_open_ends = clipped.n_open_ends;
+    } else {
+      surface = extract_surface(mask, options.surface, item);
+    }
+    write_mask(options.output / (s.name + ".mask.nii.gz"), mask);
+    write_surface_stl(options.output / (s.name + ".stl"), surface);
+    write_surface_vtp(options.output / (s.name + ".vtp"), surface);
     entry.n_voxels = count_voxels(mask);
     entry.mask_volume_mm3 = static_cast<double>(entry.n_voxels) * geometry.voxel_volume_mm3();
-    entry.surface_volume_mm3 = enclosed_volume_mm3(surface);
+    entry.surface_volume_mm3 = s.clip ? 0.0 : enclosed_volume_mm3(surface);
     entry.n_triangles = surface.triangles.size();
     entry.euler_characteristic = mesh_topology(surface).euler_characteristic;
-    report.structures.push_back(entry);
-    for (const char* suffix : {".mask.nii.gz", ".stl", ".vtp"})
-      report.outputs.push_back(options.output / (s.name + suffix));
+    entries.emplace(s.name, entry);
     masks.emplace(s.name, std::move(mask));
     progress.advance();
   }
   progress.finish();
 
+  SegmentReport report;
+  for (const StructureSpec& s : options.structures) {
+    report.structures.push_back(entries.at(s.name));
+    for (const char* suffix : {".mask.nii.gz", ".stl", ".vtp"})
+      report.outputs.push_back(options.output / (s.name + suffix));
+  }
   if (!options.tissue.empty()) {
     const std::filesystem::path file = options.output / "tissue.ply";
     write_tissue_points_ply(file, tissue_points(masks.at(options.tissue), options.tissue_step));
     report.outputs.push_back(file);
   }
   if (options.qc) {
+    // The QC pictures show the first input; a label map's small integers are stretched to grey.
+    const bool labels = inputs.is_label_map[0];
+    Volume volume = std::move(inputs.volumes[0]);
     double label_max = 1.0;
     if (labels) {
+      const LabelMap& label_map = inputs.label_maps[0];
       for (const std::int32_t value : label_map.voxels)
         label_max = std::max(label_max, static_cast<double>(value));
       volume.geometry = label_map.geometry;
       volume.voxels.assign(label_map.voxels.begin(), label_map.voxels.end());
-      label_map = LabelMap{};
     }
+    inputs = Inputs{};
     std::vector<QcOverlay> overlays;
     for (const StructureSpec& s : options.structures) overlays.push_back({s.name, &masks.at(s.name)});
-    // Label maps hold small integers: stretch their range instead of the CT window.
     const double lo = labels ? 0.0 : options.qc_window_lo;
     const double hi = labels ? label_max : options.qc_window_hi;
     const std::filesystem::path folder = options.output / "qc";
     for (const auto& file :
-         write_qc_images(folder, "", volume, overlays, volume_centre_mm(geometry), lo, hi)) {
+         write_qc_images(folder, "", volume, overlays, masks_centre_mm(masks, geometry), lo, hi)) {
       report.outputs.push_back(file);
     }
     for (const StructureSpec& s : options.structures) {

@@ -22,7 +22,10 @@
 namespace hepaflow {
 
 struct SegmentOptions {
-  std::filesystem::path input;   // CT volume or label map: file, or folder with one DICOM series
+  // CT volume or label map (file, or folder with one DICOM series); more than one when a structure
+  // comes from another label map (StructureSpec::input_idx), each on the first's grid or resampled
+  // onto it (nearest voxel).
+  std::vector<std::filesystem::path> input;
   std::filesystem::path output;  // output folder
   std::string tissue;            // structure whose voxel centres become tissue.ply ("": none)
   int tissue_step = 1;           // keep every n-th voxel along each axis for tissue.ply
@@ -37,7 +40,10 @@ struct SegmentOptions {
 
   template <class Fields>
   void fields(Fields& f) {
-    f("input", input, "CT volume or label map (.nii, .nii.gz, .nrrd, .mha, .mhd, .dcm, or a DICOM folder)");
+    f("input", input,
+      "CT volume or label map (.nii, .nii.gz, .nrrd, .mha, .mhd, .dcm, or a DICOM folder); repeat for "
+      "further "
+      "label maps (--from chooses a structure's)");
     f("output", output, "output folder");
     f("tissue", tissue, "structure whose voxel centres are written as tissue.ply (LPS mm)");
     f("tissue_step", tissue_step, "keep every n-th voxel along each axis in tissue.ply (1: all)");
@@ -59,11 +65,17 @@ void parse_roi_argument(const std::string& text, std::vector<StructureSpec>& str
 void parse_cut_argument(const std::string& text, std::vector<StructureSpec>& structures);
 // `NAME` for --half-maximum: that structure's boundary follows the half-maximum rule.
 void parse_half_maximum_argument(const std::string& text, std::vector<StructureSpec>& structures);
+// `NAME=K` for --from: structure NAME comes from the K-th --input (1-based).
+void parse_from_argument(const std::string& text, std::vector<StructureSpec>& structures);
+// `NAME=TISSUE[:MARGIN_MM]` for --clip: keep NAME within MARGIN_MM (default 10) of TISSUE.
+void parse_clip_argument(const std::string& text, std::vector<StructureSpec>& structures);
 
 // Reads a `[segment]` case-file section: the flat options (read_options) and the array of tables
 // `structures`, each with `name`, either `window = [lo, hi]` or `label = value`, and optionally
 // `seeds = [[x, y, z], ...]`, `roi_min_mm = [x, y, z]`, `roi_max_mm = [x, y, z]`,
-// `cut_planes = [{ point_mm = [x, y, z], normal = [x, y, z] }, ...]` and `half_maximum = true|false`. Unknown
+// `cut_planes = [{ point_mm = [x, y, z], normal = [x, y, z] }, ...]`, `half_maximum = true|false`,
+// `input = K` (1-based, which input) and `clip = { tissue = "liver", margin_mm = 10 }`. The flat
+// `input` may be one path or an array of paths. Unknown
 // keys are Errors naming `file` and the key. Relative paths are taken from `base_dir`.
 void read_segment_options(const toml::table& section, SegmentOptions& options,
                           const std::filesystem::path& file, const std::string& section_name,
@@ -77,9 +89,11 @@ std::vector<std::filesystem::path> segment_outputs(const SegmentOptions& options
 
 struct StructureReport {
   std::string name;
-  std::size_t n_voxels = 0;         // in the final mask
-  double mask_volume_mm3 = 0.0;     // n_voxels × voxel volume
-  double surface_volume_mm3 = 0.0;  // enclosed by the surface
+  std::size_t n_voxels_before_clip = 0;  // clipped structures: the mask before the clip
+  std::size_t n_open_ends = 0;           // clipped structures: boundary loops of the cut surface
+  std::size_t n_voxels = 0;              // in the final mask
+  double mask_volume_mm3 = 0.0;          // n_voxels × voxel volume
+  double surface_volume_mm3 = 0.0;       // enclosed by the surface
   std::size_t n_triangles = 0;
   long euler_characteristic = 0;  // 2 per closed genus-0 shell
 };

@@ -22,6 +22,8 @@ struct CommandLine {
   std::vector<std::string> rois;         // --roi NAME=XMIN,YMIN,ZMIN:XMAX,YMAX,ZMAX
   std::vector<std::string> cuts;         // --cut NAME=PX,PY,PZ:NX,NY,NZ
   std::vector<std::string> half_maxima;  // --half-maximum NAME
+  std::vector<std::string> froms;        // --from NAME=K
+  std::vector<std::string> clips;        // --clip NAME=TISSUE[:MARGIN_MM]
   std::filesystem::path case_file;       // --case FILE
   std::string section = "segment";       // --section NAME
 };
@@ -58,6 +60,8 @@ void run(CLI::App& app, CommandLine& line) {
   for (const std::string& text : line.rois) parse_roi_argument(text, options.structures);
   for (const std::string& text : line.cuts) parse_cut_argument(text, options.structures);
   for (const std::string& text : line.half_maxima) parse_half_maximum_argument(text, options.structures);
+  for (const std::string& text : line.froms) parse_from_argument(text, options.structures);
+  for (const std::string& text : line.clips) parse_clip_argument(text, options.structures);
   options.check();
 
   const SegmentReport report = run_segment(options);
@@ -70,7 +74,7 @@ void run(CLI::App& app, CommandLine& line) {
   StageRecord record;
   record.stage = "segment";
   record.options = segment_options_json(options);
-  record.input_sha256 = hash_inputs({options.input});
+  record.input_sha256 = hash_inputs(options.input);
   for (const auto& file : report.outputs) {
     record.outputs.push_back(std::filesystem::relative(file, options.output).generic_string());
   }
@@ -97,10 +101,16 @@ void setup_segment_command(CLI::App& app) {
       "  --half-maximum NAME  NAME's boundary at half its local contrast (peak within\n"
       "      --half-maximum-radius-mm, background beyond) instead of at LO: thin vessels, blurred below a\n"
       "      fixed window, keep their calibre (repeatable; case file: half_maximum = true)\n"
+      "  --input FILE may be repeated (a liver and its vessels as separate label maps); later inputs are\n"
+      "      resampled onto the first's grid. --from NAME=K cuts NAME from the K-th input (default 1).\n"
+      "  --clip NAME=TISSUE[:MARGIN_MM]  keep the part of NAME within MARGIN_MM (default 10) of TISSUE and\n"
+      "      cut its surface open there: each cut is an open end for `centerlines` (the widest its inlet).\n"
+      "      E.g. --labels portal_vein=2 --labels liver=1 --from liver=2 --clip portal_vein=liver:10"
       "  --case FILE [--section segment]  the same options from a case file: flat keys as below, and\n"
       "      [[segment.structures]] tables with name, window = [lo, hi] or label = v, seeds = "
       "[[x,y,z],...],\n"
-      "      roi_min_mm, roi_max_mm, cut_planes = [{point_mm = [...], normal = [...]}], half_maximum.\n"
+      "      roi_min_mm, roi_max_mm, cut_planes = [{point_mm = [...], normal = [...]}], half_maximum,\n"
+      "      input = K, clip = { tissue = \"liver\", margin_mm = 10 }.\n"
       "      Flags given on the command line override the case file.\n"
       "Writes OUTPUT/<NAME>.mask.nii.gz, <NAME>.stl, <NAME>.vtp, tissue.ply (--tissue), qc/*.png and\n"
       "manifest.json.");
@@ -113,6 +123,10 @@ void setup_segment_command(CLI::App& app) {
                  "NAME=PX,PY,PZ:NX,NY,NZ: cut plane of a structure, LPS mm (repeatable)");
   app.add_option("--half-maximum", line->half_maxima,
                  "NAME: boundary of that structure at half its local contrast (repeatable)");
+  app.add_option("--from", line->froms, "NAME=K: structure NAME comes from the K-th --input (repeatable)");
+  app.add_option(
+      "--clip", line->clips,
+      "NAME=TISSUE[:MARGIN_MM]: keep NAME within MARGIN_MM (default 10) of TISSUE, cut open there");
   app.add_option("--case", line->case_file, "case file (TOML) to read the options from");
   app.add_option("--section", line->section, "section of the case file")->capture_default_str();
   app.callback([&app, line] { run(app, *line); });

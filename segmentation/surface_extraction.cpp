@@ -20,6 +20,7 @@
 #include "pipeline/atomic_file.h"
 #include "pipeline/error.h"
 #include "pipeline/vtk_files.h"
+#include "segmentation/clip.h"
 #include "segmentation/mesh_polydata.h"
 
 namespace hepaflow {
@@ -105,6 +106,8 @@ void SurfaceOptions::check() const {
           "smoothing_iterations must be in 0..1000");
   require(smoothing_passband > 0.0 && smoothing_passband <= 2.0, "smoothing_passband must be in (0, 2]");
   require(decimate_reduction >= 0.0 && decimate_reduction < 1.0, "decimate_reduction must be in [0, 1)");
+  require(anisotropy_limit == 0.0 || anisotropy_limit >= 1.0,
+          "anisotropy_limit must be 0 (never) or at least 1");
 }
 
 namespace {
@@ -175,8 +178,92 @@ TriangleMesh surface_of(vtkImageData* image, double level, const ImageGeometry& 
 
 }  // namespace
 
+Volume isotropic_signed_distance(const Mask& mask, const std::string& item) {
+  const ImageGeometry& g = mask.geometry;
+  std::array<std::size_t, 3> lo{g.size[0], g.size[1], g.size[2]}, hi{0, 0, 0};
+  for (std::size_t k = 0; k < g.size[2]; ++k) {
+    for (std::size_t j = 0; j < g.size[1]; ++j) {
+      for (std::size_t i = 0; i < g.size[0]; ++i) {
+        if (mask.voxels[g.linear_idx(i, j, k)] == 0) continue;
+        const std::array<std::size_t, 3> v{i, j, k};
+        for (int a = 0; a < 3; ++a) {
+          lo[a] = std::min(lo[a], v[a]);
+          hi[a] = std::max(hi[a], v[a]);
+        }
+      }
+    }
+  }
+  require(lo[0] <= hi[0], "", item, "empty mask: there is no surface to extract");
+  // The box plus two voxels of background on every side (beyond the image border: background too).
+  Mask crop;
+  crop.geometry = g;
+  std::array<long, 3> first{};
+  for (int a = 0; a < 3; ++a) {
+    first[a] = static_cast<long>(lo[a]) - 2;
+    crop.geometry.size[a] = hi[a] - lo[a] + 5;
+  }
+  crop.geometry.origin_mm = g.physical_from_index(
+      {static_cast<double>(first[0]), static_cast<double>(first[1]), static_cast<double>(first[2])});
+  crop.voxels.assign(crop.geometry.n_voxels(), 0);
+  Mask outside = crop;
+  for (std::size_t k = 0; k < crop.geometry.size[2]; ++k) {
+    for (std::size_t j = 0; j < crop.geometry.size[1]; ++j) {
+      for (std::size_t i = 0; i < crop.geometry.size[0]; ++i) {
+        const long si = first[0] + static_cast<long>(i), sj = first[1] + static_cast<long>(j),
+                   sk = first[2] + static_cast<long>(k);
+        const bool in_image = si >= 0 && sj >= 0 && sk >= 0 && si < static_cast<long>(g.size[0]) &&
+                              sj < static_cast<long>(g.size[1]) && sk < static_cast<long>(g.size[2]);
+        const bool inside =
+            in_image && mask.voxels[g.linear_idx(static_cast<std::size_t>(si), static_cast<std::size_t>(sj),
+                                                 static_cast<std::size_t>(sk))] != 0;
+        crop.voxels[crop.geometry.linear_idx(i, j, k)] = inside ? 1 : 0;
+        outside.voxels[crop.geometry.linear_idx(i, j, k)] = inside ? 0 : 1;
+      }
+    }
+  }
+  // Inside: distance to the nearest outside voxel centre; outside: minus the distance to the nearest
+  // inside one. Across a boundary face the field goes from +s to −s: zero halfway, as the mask's own
+  // 0.5 contour.
+  const Volume to_inside = distance_to_mask_mm(crop);
+  const Volume to_outside = distance_to_mask_mm(outside);
+  Volume signed_distance;
+  signed_distance.geometry = crop.geometry;
+  signed_distance.voxels.resize(crop.voxels.size());
+  for (std::size_t v = 0; v < crop.voxels.size(); ++v)
+    signed_distance.voxels[v] = to_outside.voxels[v] - to_inside.voxels[v];
+
+  const auto& spacing = crop.geometry.spacing_mm;
+  const double iso = std::min({spacing[0], spacing[1], spacing[2]});
+  Volume field;
+  field.geometry = crop.geometry;
+  for (int a = 0; a < 3; ++a) {
+    field.geometry.spacing_mm[a] = iso;
+    field.geometry.size[a] = static_cast<std::size_t>(std::floor(
+                                 static_cast<double>(crop.geometry.size[a] - 1) * spacing[a] / iso)) +
+                             1;
+  }
+  field.voxels.resize(field.geometry.n_voxels());
+  for (std::size_t k = 0; k < field.geometry.size[2]; ++k) {
+    for (std::size_t j = 0; j < field.geometry.size[1]; ++j) {
+      for (std::size_t i = 0; i < field.geometry.size[0]; ++i) {
+        const auto x = field.geometry.physical_from_index(
+            {static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)});
+        field.voxels[field.geometry.linear_idx(i, j, k)] =
+            static_cast<float>(sample_trilinear(signed_distance, x));
+      }
+    }
+  }
+  return field;
+}
+
 TriangleMesh extract_surface(const Mask& mask, const SurfaceOptions& options, const std::string& item) {
   options.check();
+  const auto& spacing = mask.geometry.spacing_mm;
+  const double anisotropy =
+      std::max({spacing[0], spacing[1], spacing[2]}) / std::min({spacing[0], spacing[1], spacing[2]});
+  if (options.anisotropy_limit > 0.0 && anisotropy > options.anisotropy_limit) {
+    return extract_isosurface(isotropic_signed_distance(mask, item), 0.0, options, item);
+  }
   // Halfway between outside (0) and inside (1) voxel centres.
   return surface_of(padded_crop(mask, item), 0.5, mask.geometry, options, item);
 }

@@ -23,6 +23,11 @@ struct SurfaceOptions {
   int smoothing_iterations = 20;    // windowed-sinc iterations (0: no smoothing)
   double smoothing_passband = 0.1;  // windowed-sinc pass band in (0, 2]; smaller smooths more
   double decimate_reduction = 0.0;  // fraction of triangles to remove, in [0, 1) (0: none)
+  // A mask whose largest voxel spacing exceeds this multiple of its smallest (CT with thick slices)
+  // is contoured from its signed distance interpolated onto isotropic voxels (shape-based
+  // interpolation) instead of from its voxels: a vessel then runs smoothly between slices instead of
+  // in slice-thick steps, whose corners become spurious branches. 0: never.
+  double anisotropy_limit = 0.0;
 
   template <class Fields>
   void fields(Fields& f) {
@@ -31,13 +36,16 @@ struct SurfaceOptions {
       "windowed-sinc pass band in (0, 2]; smaller values smooth more; the volume is preserved");
     f("decimate_reduction", decimate_reduction,
       "fraction of the surface's triangles to remove, topology preserved (0: no decimation)");
+    f("anisotropy_limit", anisotropy_limit,
+      "masks whose largest/smallest voxel spacing exceeds this are contoured from their signed distance "
+      "interpolated to isotropic voxels (thick CT slices; 0: never)");
   }
   void check() const;
 };
 
-// The surface of `mask` (every component, each a closed shell). An Error naming `item` when the mask is
-// empty or when the surface is not a closed 2-manifold (which marching cubes on a padded mask does not
-// produce; the check guards the contract with the centerline stage).
+// The surface of `mask` (every component, each a closed shell); see anisotropy_limit for thick slices. An
+// Error naming `item` when the mask is empty or when the surface is not a closed 2-manifold (which marching
+// cubes on a padded mask does not produce; the check guards the contract with the centerline stage).
 TriangleMesh extract_surface(const Mask& mask, const SurfaceOptions& options, const std::string& item);
 
 // The surface {field = level} of a continuous image -- a distance map, a probability map, a
@@ -48,6 +56,11 @@ TriangleMesh extract_surface(const Mask& mask, const SurfaceOptions& options, co
 // outside.
 TriangleMesh extract_isosurface(const Volume& field, double level, const SurfaceOptions& options,
                                 const std::string& item);
+
+// The signed distance to the boundary of `mask` (mm, positive inside, zero halfway between an inside
+// and an outside voxel centre) over the mask's bounding box plus two voxels, resampled trilinearly
+// onto voxels of the mask's smallest spacing: the field that shape-based interpolation contours.
+Volume isotropic_signed_distance(const Mask& mask, const std::string& item);
 
 // Edges and the Euler characteristic, to check a surface is a closed, consistently oriented 2-manifold.
 struct MeshTopology {

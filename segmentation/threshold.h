@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "segmentation/clip.h"
 #include "segmentation/volume_io.h"
 
 namespace hepaflow {
@@ -41,6 +42,11 @@ struct StructureSpec {
   // `lower` (segmentation/half_maximum.h): for thin, bright vessels, which blur below a fixed window.
   // The window still decides which voxels are the structure; `upper` still bounds them.
   bool half_maximum = false;
+  // Which of the stage's inputs the structure is cut from (0: the first; a liver and its vessels often
+  // come as separate label maps).
+  std::size_t input_idx = 0;
+  // Keep only the part within a margin of another structure, its surface cut open there (clip.h).
+  std::optional<ClipSpec> clip;
 
   // "[28.05, 255] HU" or "label 3", for messages.
   std::string window_text() const;

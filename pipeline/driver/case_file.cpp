@@ -72,8 +72,20 @@ void read_entry_point(CaseFile& c, const toml::table& input) {
   const auto& [key, value] = *entry;
   if (key == "ct" || key == "label_map") {
     c.entry = key == "ct" ? EntryPoint::kCt : EntryPoint::kLabelMap;
-    require(value.is_string(), c.file, "input." + key, "must be a file path");
-    c.volume = existing_path(value.as_string().str, c, "input." + key);
+    if (value.is_array() && key == "label_map") {
+      // Several label maps (a liver and its vessels apart): [[segment.structures]] say which with input = K.
+      std::size_t k = 0;
+      for (const toml::value& path : value.as_array()) {
+        const std::string item = "input.label_map[" + std::to_string(k++) + "]";
+        require(path.is_string(), c.file, item, "must be a file path");
+        c.volumes.push_back(existing_path(path.as_string().str, c, item));
+      }
+      require(!c.volumes.empty(), c.file, "input.label_map", "names no file");
+      return;
+    }
+    require(value.is_string(), c.file, "input." + key,
+            key == "ct" ? "must be a file path" : "must be a file path or an array of them");
+    c.volumes = {existing_path(value.as_string().str, c, "input." + key)};
     return;
   }
   c.entry = key == "surfaces"      ? EntryPoint::kSurfaces

@@ -4,7 +4,7 @@
 //
 //   [case]      name = "phantom-demo"            workspace = "workspace" (relative to the case file)
 //   [input]     exactly one entry point:
-//               ct = "ct.nii.gz"  |  label_map = "labels.nii.gz"  |
+//               ct = "ct.nii.gz"  |  label_map = "labels.nii.gz" (or ["vessels.nii.gz", "liver.nii.gz"]) |
 //               surfaces = { portal_vein = "pv.stl", ... }  |  centerlines = { ... }  |
 //               networks = { portal_vein = "pv.network.json", ... }
 //   [networks]  names = ["portal_vein", "hepatic_artery"]   (the trees the case builds and solves)
@@ -53,7 +53,7 @@ struct CaseFile {
   std::string name;
   std::filesystem::path workspace;
   EntryPoint entry = EntryPoint::kCt;
-  std::filesystem::path volume;                              // ct or label_map
+  std::vector<std::filesystem::path> volumes;                // ct or label_map (label maps: one or more)
   std::map<std::string, std::filesystem::path> per_network;  // surfaces, centerlines or networks
   std::filesystem::path tissue;  // tissue points given with the input (else segment's tissue.ply)
   std::vector<std::string> network_names;

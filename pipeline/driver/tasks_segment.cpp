@@ -8,7 +8,7 @@ namespace hepaflow {
 StageTask segment_task(const CaseFile& c, std::filesystem::path& tissue) {
   SegmentOptions options;
   read_segment_options(c.stage_options("segment"), options, c.file, "segment", c.base_dir);
-  options.input = c.volume;
+  options.input = c.volumes;
   options.output = c.workspace / "segmentation";
   options.check();
   std::set<std::string> structures;
@@ -26,7 +26,7 @@ StageTask segment_task(const CaseFile& c, std::filesystem::path& tissue) {
   StageTask task;
   task.key = "segment";
   task.stage = "segment";
-  task.inputs = {c.volume};
+  task.inputs = c.volumes;
   task.outputs = segment_outputs(options);
   task.options = segment_options_json(options);
   // The paths are the input (hashed) and the workspace layout; they do not decide reruns.

@@ -50,7 +50,7 @@ TEST_F(CaseFileTest, ValidCaseReadsBack) {
   const CaseFile c = read_case_file(write_case(valid_));
   EXPECT_EQ(c.name, "demo");
   EXPECT_EQ(c.entry, EntryPoint::kCt);
-  EXPECT_EQ(c.volume, (dir_ / "ct.nii.gz").lexically_normal());
+  EXPECT_EQ(c.volumes, std::vector<std::filesystem::path>{(dir_ / "ct.nii.gz").lexically_normal()});
   EXPECT_EQ(c.workspace, (dir_ / "workspace").lexically_normal());
   ASSERT_EQ(c.scenarios.size(), 2U);
   EXPECT_DOUBLE_EQ(*c.scenarios[0].height_cm, 154.3);

@@ -544,7 +544,7 @@ TEST_F(SegmentTest, CaseFileSection) {
   SegmentOptions options;
   read_segment_options(toml_section(root.as_table(), "segment", file), options, file, "segment",
                        file.parent_path());
-  EXPECT_EQ(options.input, file.parent_path() / "ct.nii.gz");
+  EXPECT_EQ(options.input, std::vector<std::filesystem::path>{file.parent_path() / "ct.nii.gz"});
   EXPECT_FALSE(options.cleanup.fill_holes);
   ASSERT_EQ(options.structures.size(), 2u);
   EXPECT_EQ(options.structures[0].seeds_mm.size(), 2u);
@@ -581,7 +581,7 @@ TEST_F(SegmentTest, DriverWritesMasksSurfacesTissueAndQc) {
   std::filesystem::remove_all(folder);
   write_volume(folder / "ct.nii.gz", scene.ct());
   SegmentOptions options;
-  options.input = folder / "ct.nii.gz";
+  options.input = {folder / "ct.nii.gz"};
   options.output = folder / "out";
   options.tissue = "sphere";
   StructureSpec sphere = vessel_structure({scene.sphere_centre});

@@ -100,7 +100,7 @@ CaseResult segment_and_measure(const fs::path& folder, bool half_maximum, const 
   const toml::table& windows = toml_section(root.as_table(), "windows_hu", seeds_file);
 
   SegmentOptions options;
-  options.input = folder / "phantom" / "ct.nii.gz";
+  options.input = {folder / "phantom" / "ct.nii.gz"};
   options.output = folder / (half_maximum ? "half_maximum" : "window");
   options.tissue = "liver";
   options.qc = !half_maximum;
