@@ -10,6 +10,7 @@
 #include <utility>
 
 #include "centerlines/endpoints.h"
+#include "centerlines/flat_caps.h"
 #include "centerlines/paths.h"
 #include "pipeline/csv.h"
 #include "pipeline/error.h"
@@ -397,7 +398,9 @@ CenterlineResult compute_centerlines(const TriangleMesh& surface, const Centerli
   options.check();
   CenterlineResult result;
   auto start = std::chrono::steady_clock::now();
-  const CappedSurface capped = cap_open_ends(surface, surface_file);
+  const CappedSurface capped = cap_open_ends(
+      options.flat_caps_as_openings ? open_flat_caps(surface, FlatCapOptions{}, result.n_flat_caps) : surface,
+      surface_file);
   result.n_open_ends = capped.ends.size();
   const SurfaceQueries queries(capped.mesh, capped.n_wall_triangles);
   result.timings.surface_s = seconds_since(start);
@@ -486,9 +489,10 @@ void run_centerlines(const std::filesystem::path& surface_file, const std::files
   const CenterlineResult result = compute_centerlines(surface, options, surface_file);
   write_centerlines_vtp(output_file, result);
   std::fprintf(stderr,
-               "centerlines: %zu centerlines from %zu triangles (%zu open ends); %zu Voronoi vertices; "
+               "centerlines: %zu centerlines from %zu triangles (%zu open ends, %zu of them flat caps); %zu "
+               "Voronoi vertices; "
                "Delaunay %.2f s, Voronoi %.2f s, graph %.2f s, paths %.2f s -> %s\n",
-               result.centerlines.size(), surface.triangles.size(), result.n_open_ends,
+               result.centerlines.size(), surface.triangles.size(), result.n_open_ends, result.n_flat_caps,
                result.n_voronoi_vertices, result.timings.voronoi.delaunay_s,
                result.timings.voronoi.classify_s, result.timings.voronoi.graph_s, result.timings.paths_s,
                output_file.c_str());

@@ -34,6 +34,7 @@ struct CenterlineOptions {
   double closed_end_radius_fraction = 0.9;
   double tip_min_branch_radii = 2.0;  // closed surfaces: shortest branch counted as an outlet, in radii
   bool exact_inside_test = true;      // confirm internal Voronoi vertices by ray parity (else VMTK's test)
+  bool flat_caps_as_openings = true;  // closed surfaces: flat end caps become openings (flat_caps.h)
 
   template <class Fields>
   void fields(Fields& f) {
@@ -48,6 +49,10 @@ struct CenterlineOptions {
       "closed ends: a line goes on along the skeleton while its spheres keep this fraction of their radius");
     f("tip_coverage_radii", tip_coverage_radii,
       "closed surfaces: a branch covers the Voronoi skeleton within this many radii of it");
+    f("flat_caps_as_openings", flat_caps_as_openings,
+      "closed surfaces: take flat end caps (SimVascular, VMTK, planar cuts) as openings, so that lines end "
+      "at "
+      "their centres");
     f("exact_inside_test", exact_inside_test,
       "confirm each internal Voronoi vertex by ray parity (off: VMTK's normal test alone, faster)");
     f("tip_min_branch_radii", tip_min_branch_radii,
@@ -79,6 +84,7 @@ struct CenterlineResult {
   std::size_t n_voronoi_edges = 0;
   std::size_t n_open_ends = 0;
   std::size_t n_closed_ends = 0;      // skeleton tips taken as ends
+  std::size_t n_flat_caps = 0;        // flat caps of a closed surface taken as openings
   std::vector<std::string> warnings;  // also printed: a far --inlet seed, ends dropped at the inlet
   CenterlineTimings timings;
 };

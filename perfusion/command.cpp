@@ -60,6 +60,13 @@ void setup_perfuse_command(CLI::App& app) {
         "reference flow %.4g mL/s\n",
         summary.n_points, summary.tissue_volume_ml, summary.voxel_volume_mm3, summary.n_outlets,
         summary.total_flow_ml_s, summary.reference_flow_ml_s);
+    for (const ExcludedOutlet& e : summary.excluded) {
+      std::printf(
+          "perfuse: %s vessel %d: outlet at (%.1f, %.1f, %.1f) mm lies %.1f mm from the tissue: left out of "
+          "the maps with its %.4g mL/s\n",
+          e.network.c_str(), e.vessel_id, e.outlet_mm[0], e.outlet_mm[1], e.outlet_mm[2], e.distance_mm,
+          e.q_mean_ml_s);
+    }
     if (summary.n_empty_territories > 0) {
       std::printf("perfuse: %zu outlets feed no tissue point (their %.4g mL/s reach no tissue)\n",
                   summary.n_empty_territories, summary.unmapped_flow_ml_s);

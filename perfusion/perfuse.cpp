@@ -102,6 +102,8 @@ void PerfuseOptions::check() const {
           "perfuse: voxel_volume_mm3 must be non-negative (0 = from the grid)");
   require(std::isfinite(frame_tolerance) && frame_tolerance >= 0.0,
           "perfuse: frame_tolerance must be non-negative");
+  require(std::isfinite(max_outlet_distance_mm) && max_outlet_distance_mm >= 0.0,
+          "perfuse: max_outlet_distance_mm must be non-negative (0 keeps every outlet)");
   if (flow_min_ml_s && flow_max_ml_s) {
     require(*flow_min_ml_s < *flow_max_ml_s, "perfuse: flow_min_ml_s must be below flow_max_ml_s");
   }
@@ -110,6 +112,39 @@ void PerfuseOptions::check() const {
             "perfuse: pressure_min_mmHg must be below pressure_max_mmHg");
   }
   render.check();
+}
+
+std::vector<ExcludedOutlet> exclude_far_outlets(std::vector<TerminalSet>& networks,
+                                                const std::vector<Point3>& tissue,
+                                                const std::filesystem::path& tissue_file,
+                                                double max_distance_mm) {
+  std::vector<ExcludedOutlet> excluded;
+  if (max_distance_mm <= 0.0 || tissue.empty()) return excluded;
+  std::size_t n_kept = 0;
+  for (TerminalSet& network : networks) {
+    if (network.terminals.empty()) continue;
+    std::vector<Point3> outlets;
+    for (const Terminal& t : network.terminals) outlets.push_back(t.outlet_mm);
+    // The nearest tissue point of each outlet: the same search with the roles swapped.
+    const NearestOutlets nearest = nearest_outlets(outlets, tissue);
+    std::vector<Terminal> kept;
+    for (std::size_t k = 0; k < network.terminals.size(); ++k) {
+      const Terminal& t = network.terminals[k];
+      if (nearest.distance_mm[k] <= max_distance_mm) {
+        kept.push_back(t);
+        continue;
+      }
+      excluded.push_back({network.name, t.vessel_id, t.outlet_mm, nearest.distance_mm[k], t.q_mean_ml_s});
+    }
+    // Outlets outside the liver are some of a network's, not all: with none near, the frames differ.
+    require(!kept.empty(), network.file, "terminals",
+            "none of the " + std::to_string(network.terminals.size()) + " outlets lies within " +
+                std::to_string(max_distance_mm) + " mm of the tissue " + tissue_file.string() +
+                ": inputs in different frames? (both must be LPS mm)");
+    n_kept += kept.size();
+    network.terminals = std::move(kept);
+  }
+  return excluded;
 }
 
 void check_same_frame(const std::vector<Point3>& tissue, const std::filesystem::path& tissue_file,
@@ -160,11 +195,12 @@ PerfuseSummary run_perfuse(const PerfuseInputs& inputs, const PerfuseOptions& op
   const auto start = std::chrono::steady_clock::now();
   options.check();
   require(!inputs.output.empty(), "perfuse: no output folder given (--output)");
-  const std::vector<TerminalSet> networks = read_networks(inputs.terminals);
+  std::vector<TerminalSet> networks = read_networks(inputs.terminals);
   const std::vector<Point3> tissue = read_tissue_points(inputs.tissue);
+  PerfuseSummary summary;
+  summary.excluded = exclude_far_outlets(networks, tissue, inputs.tissue, options.max_outlet_distance_mm);
   check_same_frame(tissue, inputs.tissue, networks, options.frame_tolerance);
 
-  PerfuseSummary summary;
   summary.n_points = tissue.size();
   summary.voxel_volume_mm3 = tissue_voxel_volume_mm3(tissue, inputs.tissue, options.voxel_volume_mm3);
   summary.tissue_volume_ml = static_cast<double>(tissue.size()) * summary.voxel_volume_mm3 * kMlPerMm3;
@@ -249,6 +285,23 @@ PerfuseSummary run_perfuse(const PerfuseInputs& inputs, const PerfuseOptions& op
       render_view(written.back(), tissue, pressure_mmHg, view, view_title + ": terminal pressure (mmHg)",
                   pressure_scale, spacing_mm, options.render);
     }
+  }
+
+  {
+    CsvTable table;
+    table.header = {"network_idx", "vessel_id", "x_mm", "y_mm", "z_mm", "distance_mm", "q_mean_ml_s"};
+    for (const ExcludedOutlet& e : summary.excluded) {
+      double network_idx = 0.0;
+      for (std::size_t n = 0; n < networks.size(); ++n) {
+        if (networks[n].name == e.network) network_idx = static_cast<double>(n);
+      }
+      table.rows.push_back({network_idx, static_cast<double>(e.vessel_id), e.outlet_mm[0], e.outlet_mm[1],
+                            e.outlet_mm[2], e.distance_mm, e.q_mean_ml_s});
+    }
+    written.push_back(out / "excluded_outlets.csv");
+    write_csv(written.back(), table,
+              {"outlets farther than " + std::to_string(options.max_outlet_distance_mm) +
+               " mm from every tissue point, left out of the maps (LPS mm; distance mm; flow mL/s)"});
   }
 
   StageRecord record;

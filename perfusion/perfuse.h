@@ -36,7 +36,11 @@ struct PerfuseOptions {
       reference_flow_ml_s;        // flow dividing every flow (unset: this case's total terminal flow)
   double voxel_volume_mm3 = 0.0;  // tissue volume one point stands for (0: from the points' grid)
   double frame_tolerance = 0.05;  // how far outside the tissue's box a terminal may lie, × box diagonal
-  bool pictures = true;           // render the anterior/posterior PNGs
+  // Outlets farther than this from every tissue point (the splenic or mesenteric ends of a portal
+  // label that reaches outside the liver) perfuse no tissue: they are left out of the maps and
+  // reported with their flow (0: keep every outlet).
+  double max_outlet_distance_mm = 10.0;
+  bool pictures = true;                 // render the anterior/posterior PNGs
   std::optional<double> flow_min_ml_s;  // colour bar range of the flow pictures (unset: the data's)
   std::optional<double> flow_max_ml_s;
   std::optional<double> pressure_min_mmHg;  // colour bar range of the pressure pictures (unset: the data's)
@@ -53,6 +57,9 @@ struct PerfuseOptions {
       "on)");
     f("frame_tolerance", frame_tolerance,
       "how far a terminal may lie outside the tissue's bounding box, as a fraction of its diagonal");
+    f("max_outlet_distance_mm", max_outlet_distance_mm,
+      "outlets farther than this from every tissue point are left out of the maps and reported, mm (0: keep "
+      "all)");
     f("pictures", pictures, "write the anterior and posterior pictures of flow and pressure");
     f("flow_min_ml_s", flow_min_ml_s, "lower end of the flow colour bar, mL/s (default: the data's minimum)");
     f("flow_max_ml_s", flow_max_ml_s, "upper end of the flow colour bar, mL/s (default: the data's maximum)");
@@ -69,7 +76,17 @@ struct PerfuseInputs {
   std::filesystem::path output;        // output folder
 };
 
+// An outlet left out of the maps: it lies farther than max_outlet_distance_mm from the tissue.
+struct ExcludedOutlet {
+  std::string network;
+  int vessel_id = 0;
+  std::array<double, 3> outlet_mm{};
+  double distance_mm = 0.0;  // to the nearest tissue point
+  double q_mean_ml_s = 0.0;  // the flow that perfuses no tissue
+};
+
 struct PerfuseSummary {
+  std::vector<ExcludedOutlet> excluded;  // also in excluded_outlets.csv
   std::size_t n_points = 0;
   std::size_t n_outlets = 0;
   double voxel_volume_mm3 = 0.0;
@@ -83,6 +100,13 @@ struct PerfuseSummary {
 
 // Reads, checks the frames, maps, writes. Every input problem is an Error naming the file.
 PerfuseSummary run_perfuse(const PerfuseInputs& inputs, const PerfuseOptions& options);
+
+// Removes from `networks` the outlets farther than `max_distance_mm` from every tissue point and
+// returns them; an Error when no outlet is left.
+std::vector<ExcludedOutlet> exclude_far_outlets(std::vector<TerminalSet>& networks,
+                                                const std::vector<Point3>& tissue,
+                                                const std::filesystem::path& tissue_file,
+                                                double max_distance_mm);
 
 // Throws Error when a terminal lies farther than tolerance × diagonal outside the tissue's bounding box
 // (the usual cause: inputs in different frames or units).

@@ -2,7 +2,9 @@
 
 #include <chrono>
 #include <cstdio>
+#include <map>
 #include <memory>
+#include <numeric>
 
 #include "pipeline/error.h"
 #include "pipeline/manifest.h"
@@ -10,6 +12,39 @@
 #include "segmentation/surface_union.h"
 
 namespace hepaflow {
+namespace {
+
+// The signed volume of each connected piece of `mesh` (pieces joined through shared vertices), mm³.
+std::vector<double> piece_volumes_mm3(const TriangleMesh& mesh) {
+  std::vector<int> parent(mesh.vertices_mm.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int v) {
+    while (parent[static_cast<std::size_t>(v)] != v) {
+      parent[static_cast<std::size_t>(v)] =
+          parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(v)])];
+      v = parent[static_cast<std::size_t>(v)];
+    }
+    return v;
+  };
+  for (const auto& t : mesh.triangles) {
+    parent[static_cast<std::size_t>(find(t[0]))] = find(t[1]);
+    parent[static_cast<std::size_t>(find(t[1]))] = find(t[2]);
+  }
+  std::map<int, double> volume;
+  for (const auto& t : mesh.triangles) {
+    const auto& a = mesh.vertices_mm[static_cast<std::size_t>(t[0])];
+    const auto& b = mesh.vertices_mm[static_cast<std::size_t>(t[1])];
+    const auto& c = mesh.vertices_mm[static_cast<std::size_t>(t[2])];
+    volume[find(t[0])] += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
+                           a[2] * (b[0] * c[1] - b[1] * c[0])) /
+                          6.0;
+  }
+  std::vector<double> volumes;
+  for (const auto& [root, v] : volume) volumes.push_back(v);
+  return volumes;
+}
+
+}  // namespace
 
 ImportResult run_import(const std::vector<std::filesystem::path>& inputs, const std::filesystem::path& output,
                         const ImportOptions& options, bool allow_open,
@@ -31,9 +66,14 @@ ImportResult run_import(const std::vector<std::filesystem::path>& inputs, const 
     mesh = import_surfaces(inputs, options, allow_open, &result.report);
     // Parts that cross each other cannot be oriented as one surface: orienting them flips one part
     // inside-out, and everything downstream would measure it inverted.
-    require(allow_open || signed_volume_mm3(mesh) > 0.0, output, "surface",
-            "the merged surface encloses a negative volume (inside-out): the parts overlap or cross; unite "
-            "them with --union");
+    if (!allow_open) {
+      for (double v : piece_volumes_mm3(mesh)) {
+        require(v > 0.0, output, "surface",
+                "a piece of the merged surface encloses a negative volume (" + std::to_string(v) +
+                    " mm^3: inside-out); the parts overlap or cross, so no orientation fits them all: unite "
+                    "them with --union");
+      }
+    }
   }
   write_surface(output, mesh);
   result.n_vertices = mesh.vertices_mm.size();

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <string>
 
+#include "pipeline/atomic_file.h"
 #include "pipeline/csv.h"
 #include "pipeline/error.h"
 
@@ -62,7 +64,52 @@ double InflowWaveform::mean() const {
   return volume / period_s_;
 }
 
+namespace {
+
+// A file of whitespace-separated `time flow` rows with no header (SimVascular's inflow.flow, the
+// Olufsen group's Qin files): its first data line holds two numbers and no comma.
+bool is_whitespace_columns(const std::string& text) {
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    if (line.find(',') != std::string::npos) return false;
+    std::istringstream fields(line);
+    double t = 0.0, q = 0.0;
+    std::string rest;
+    return static_cast<bool>(fields >> t >> q) && !(fields >> rest);
+  }
+  return false;
+}
+
+InflowWaveform read_whitespace_inflow(const std::filesystem::path& file, const std::string& text,
+                                      double period_s) {
+  std::istringstream in(text);
+  std::string line;
+  std::vector<double> t, q;
+  std::size_t line_number = 0;
+  while (std::getline(in, line)) {
+    ++line_number;
+    const auto first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    std::istringstream fields(line);
+    double time = 0.0, flow = 0.0;
+    std::string rest;
+    require(static_cast<bool>(fields >> time >> flow) && !(fields >> rest), file,
+            "line " + std::to_string(line_number),
+            "expected two numbers, time (s) and flow (mL/s), separated by spaces");
+    t.push_back(time);
+    q.push_back(flow);
+  }
+  return InflowWaveform(t, q, period_s, file);
+}
+
+}  // namespace
+
 InflowWaveform read_inflow(const std::filesystem::path& file, double period_s) {
+  const std::string text = read_text_file(file);
+  if (is_whitespace_columns(text)) return read_whitespace_inflow(file, text, period_s);
   const CsvTable table = read_csv(file);
   return InflowWaveform(table.column_values("t_s", file), table.column_values("q_ml_per_s", file), period_s,
                         file);

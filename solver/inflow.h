@@ -32,7 +32,8 @@ class InflowWaveform {
   double period_s_;
 };
 
-// Reads a CSV with columns t_s and q_ml_per_s (comment lines '#' allowed).
+// Reads a CSV with columns t_s and q_ml_per_s (comment lines '#' allowed), or a headerless file of
+// whitespace-separated `time flow` rows in s and mL/s (SimVascular's inflow.flow).
 InflowWaveform read_inflow(const std::filesystem::path& file, double period_s);
 
 }  // namespace hepaflow::solver

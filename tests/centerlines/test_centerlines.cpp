@@ -146,7 +146,8 @@ TEST_F(CenterlinesTest, CurvedOpenTube) {
 }
 
 // A closed (capped) cone frustum: radius 3 mm at z = 0 to 1.5 mm at z = 30 mm, flat discs at both
-// ends. No openings: the ends are skeleton tips, and the inlet is the wider one.
+// ends. The discs are flat caps, taken as openings (centerlines/flat_caps.h): the line runs from the
+// wider disc's centre to the other's.
 TEST_F(CenterlinesTest, TaperedCappedTube) {
   const double length_mm = 30.0;
   const auto radius_at = [&](double z) { return 3.0 - 1.5 * z / length_mm; };
@@ -156,16 +157,16 @@ TEST_F(CenterlinesTest, TaperedCappedTube) {
   spec.n_rings = 160;
   spec.caps = true;
   const CenterlineResult result = compute_centerlines(test::make_tube(spec), CenterlineOptions{});
-  ASSERT_EQ(result.n_open_ends, 0u);
+  ASSERT_EQ(result.n_flat_caps, 2u);
+  ASSERT_EQ(result.n_open_ends, 2u);
   ASSERT_EQ(result.centerlines.size(), 1u) << "one true outlet and no spurious one";
-  // A flat end's medial axis ends at the centre of the last sphere that touches the disc: a line
-  // carried to the end (closed_end) stops within (1 - closed_end_radius_fraction) = 0.1 radii of it,
-  // its sphere just touching the disc.
   const Polyline& line = result.centerlines[0].line;
   std::printf("measured: the line runs from z = %.3f to %.3f mm (radii %.3f and %.3f mm there)\n",
               result.inlet_mm[2], result.outlets_mm[0][2], line.radius_mm.front(), line.radius_mm.back());
-  EXPECT_NEAR(result.inlet_mm[2], line.radius_mm.front(), 0.1 * radius_at(0.0));
-  EXPECT_NEAR(length_mm - result.outlets_mm[0][2], line.radius_mm.back(), 0.1 * radius_at(length_mm));
+  // The discs' centres are the centroids of their rims, which are regular polygons on the axis.
+  EXPECT_NEAR(result.inlet_mm[2], 0.0, 1e-6);
+  EXPECT_NEAR(result.outlets_mm[0][2], length_mm, 1e-6);
+  EXPECT_NEAR(std::hypot(result.inlet_mm[0], result.inlet_mm[1]), 0.0, 1e-6);
   // The sphere centred on the axis of a cone of half-angle α touches the wall at R = r(z)·cos α.
   const double cos_alpha = std::cos(std::atan(1.5 / length_mm));
   // Excluded: within two radii of the discs, where the spheres touch the disc (R < r) and the line
