@@ -42,6 +42,7 @@ find_package(CGAL 5.5 REQUIRED)
 find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(assimp 5.2 REQUIRED)
 find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search)
+find_package(OpenMP REQUIRED)  # GCC's libgomp: threads over the solver's structured-tree outlets
 
 # The git commit the binaries are built from, for the manifest.
 execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}

@@ -13,4 +13,4 @@ hepaflow_add_library(hepaflow_structured_tree
 hepaflow_add_library(hepaflow_solver
   SOURCES parameters.cpp inflow.cpp lax_wendroff.cpp boundary.cpp junction.cpp outlets.cpp simulation.cpp
           results.cpp results_vtp.cpp olufsen_format.cpp solve.cpp command.cpp
-  LINKS hepaflow_structured_tree hepaflow_network hepaflow_plot hepaflow_vtkio hepaflow_core)
+  LINKS hepaflow_structured_tree hepaflow_network hepaflow_plot hepaflow_vtkio hepaflow_core OpenMP::OpenMP_CXX)

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <memory>
 #include <numbers>
 #include <sstream>
@@ -374,12 +375,24 @@ SimulationResult run(const Network& network, const SolverParameters& params, con
   const SteadyState initial = steady_state(network, vessels, params, steady ? inflow.mean() : 0.0);
   std::vector<std::unique_ptr<Outlet>> outlets(n_vessels);
   std::vector<double> outlet_resistance(n_vessels, 0.0);
-  for (const Vessel& vessel : network.vessels) {
-    if (!vessel.is_terminal()) continue;
-    const auto i = static_cast<std::size_t>(vessel.id);
-    outlets[i] = std::make_unique<Outlet>(params.outlet_of(vessel.id), params, vessel.radius_out, dt, n_steps,
-                                          initial.flow[i], options.naive_convolution);
-    outlet_resistance[i] = outlets[i]->steady_resistance();
+  // The outlets' impulse responses are most of the set-up and independent of each other: built on
+  // all cores (OpenMP; OMP_NUM_THREADS limits them). An error inside is carried out of the loop.
+  const std::vector<int> terminals = network.terminal_ids();
+  std::vector<std::exception_ptr> failures(terminals.size());
+#pragma omp parallel for schedule(dynamic)
+  for (std::size_t t = 0; t < terminals.size(); ++t) {
+    try {
+      const auto i = static_cast<std::size_t>(terminals[t]);
+      const Vessel& vessel = network.vessels[i];
+      outlets[i] = std::make_unique<Outlet>(params.outlet_of(vessel.id), params, vessel.radius_out, dt,
+                                            n_steps, initial.flow[i], options.naive_convolution);
+      outlet_resistance[i] = outlets[i]->steady_resistance();
+    } catch (...) {
+      failures[t] = std::current_exception();
+    }
+  }
+  for (const std::exception_ptr& failure : failures) {
+    if (failure) std::rethrow_exception(failure);
   }
   for (std::size_t k = 0; k < n_vessels; ++k) {
     VesselModel& v = vessels[k];
