@@ -214,29 +214,28 @@ void warn(CenterlineResult& result, const std::string& text) {
 
 // The length (mm) of the trunk that the lines from `ends[from]` to every other end share: a tree's
 // inlet has one (the portal trunk), while a wide end that is no inlet (a stub where overlapping parts
-// meet, a confluence's bulge) has lines parting at once. Ends within two of its radii are its own cap.
+// meet, a confluence's bulge) has lines parting at once, some going either way. Ends within two of its
+// radii are its own cap's corners.
 double shared_trunk_mm(const std::vector<Candidate>& ends, const VoronoiGraph& graph, std::size_t from) {
   const PathTree tree = minimal_path_tree(graph, ends[from].inlet_vertex);
-  std::vector<int> trunk;
-  bool first = true;
+  std::vector<int> passing(graph.n_vertices(), 0);
+  std::vector<int> longest;
+  int n_paths = 0;
   for (std::size_t e = 0; e < ends.size(); ++e) {
     if (e == from || distance_mm(ends[e].position_mm, ends[from].position_mm) < 2.0 * ends[from].radius_mm)
       continue;
-    const std::vector<int> path = backtrack(tree, ends[e].end.voronoi_idx);
+    std::vector<int> path = backtrack(tree, ends[e].end.voronoi_idx);
     if (path.empty()) continue;
-    if (first) {
-      trunk = path;
-      first = false;
-      continue;
-    }
-    std::size_t common = 0;
-    while (common < trunk.size() && common < path.size() && trunk[common] == path[common]) ++common;
-    trunk.resize(common);
+    ++n_paths;
+    for (int v : path) ++passing[static_cast<std::size_t>(v)];
+    if (path.size() > longest.size()) longest = std::move(path);
   }
+  // The vertices that every path passes form one path from the root.
   double length_mm = 0.0;
-  for (std::size_t i = 1; i < trunk.size(); ++i) {
-    length_mm += distance_mm(graph.positions_mm[static_cast<std::size_t>(trunk[i - 1])],
-                             graph.positions_mm[static_cast<std::size_t>(trunk[i])]);
+  for (std::size_t i = 1; i < longest.size(); ++i) {
+    if (passing[static_cast<std::size_t>(longest[i])] < n_paths) break;
+    length_mm += distance_mm(graph.positions_mm[static_cast<std::size_t>(longest[i - 1])],
+                             graph.positions_mm[static_cast<std::size_t>(longest[i])]);
   }
   return length_mm;
 }
@@ -252,9 +251,15 @@ std::size_t end_with_a_trunk(const std::vector<Candidate>& ends, const VoronoiGr
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::sort(order.begin(), order.end(),
             [&](std::size_t a, std::size_t b) { return ends[a].radius_mm > ends[b].radius_mm; });
-  for (std::size_t k = 0; k < std::min(kMostCandidates, order.size()); ++k) {
-    const std::size_t e = order[k];
-    if (ends[e].radius_mm < kWidthFraction * ends[widest].radius_mm) break;
+  // One candidate per end: the corners of one blunt end are several tips within two radii.
+  std::vector<std::size_t> tried;
+  for (const std::size_t e : order) {
+    if (tried.size() == kMostCandidates || ends[e].radius_mm < kWidthFraction * ends[widest].radius_mm) break;
+    const bool same_end = std::any_of(tried.begin(), tried.end(), [&](std::size_t t) {
+      return distance_mm(ends[t].position_mm, ends[e].position_mm) < 2.0 * ends[t].radius_mm;
+    });
+    if (same_end) continue;
+    tried.push_back(e);
     if (shared_trunk_mm(ends, graph, e) < ends[e].radius_mm) continue;
     if (e != widest) {
       const std::string text = "the widest end, at " + point_text(ends[widest].position_mm) +

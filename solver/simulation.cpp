@@ -179,9 +179,10 @@ SteadyState steady_state(const Network& network, const std::vector<VesselModel>&
   return s;
 }
 
-std::string format(const char* pattern, double a, double b = 0.0, double c = 0.0, double d = 0.0) {
+template <class... Numbers>
+std::string format(const char* pattern, Numbers... numbers) {
   char buffer[1024];
-  std::snprintf(buffer, sizeof buffer, pattern, a, b, c, d);
+  std::snprintf(buffer, sizeof buffer, pattern, numbers...);
   return buffer;
 }
 

@@ -26,6 +26,7 @@
 #include "phantom/phantom.h"
 #include "pipeline/progress.h"
 #include "tests/centerlines/truth_surface.h"
+#include "tests/graph/centerline_paths.h"
 #include "tests/graph/truth_matching.h"
 
 namespace hepaflow {
@@ -46,15 +47,7 @@ std::vector<CenterlinePolyline> pipeline_centerlines(const fs::path& folder, con
   CenterlineOptions options;
   const Point3 inlet = truth.root().points.front().position;
   options.inlet = {inlet[0], inlet[1], inlet[2]};
-  const CenterlineResult result = compute_centerlines(surface, options, tree + " surface");
-  std::vector<CenterlinePolyline> paths;
-  for (const Centerline& c : result.centerlines) {
-    CenterlinePolyline path;
-    for (std::size_t i = 0; i < c.line.size(); ++i)
-      path.push_back({c.line.points_mm[i], c.line.radius_mm[i]});
-    paths.push_back(std::move(path));
-  }
-  return paths;
+  return test::graph_paths(compute_centerlines(surface, options, tree + " surface"));
 }
 
 // The truth's arc length along `vessel` from its inlet to the point of its axis nearest to `point`.

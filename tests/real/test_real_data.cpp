@@ -38,6 +38,7 @@
 #include "segmentation/surface.h"
 #include "segmentation/volume_io.h"
 #include "solver/inflow.h"
+#include "tests/graph/centerline_paths.h"
 
 namespace hepaflow {
 namespace {
@@ -65,18 +66,6 @@ fs::path temp_folder(const std::string& name) {
 double distance(const Point& a, const Point& b) { return std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]); }
 
 double max_radius(const Vessel& v) { return std::max(v.radius_in, v.radius_out); }
-
-// Centerline paths of a CenterlineResult for the graph stage.
-std::vector<CenterlinePolyline> paths_of(const CenterlineResult& result) {
-  std::vector<CenterlinePolyline> paths;
-  for (const Centerline& c : result.centerlines) {
-    CenterlinePolyline path;
-    for (std::size_t i = 0; i < c.line.size(); ++i)
-      path.push_back({c.line.points_mm[i], c.line.radius_mm[i]});
-    paths.push_back(std::move(path));
-  }
-  return paths;
-}
 
 class RealData : public ::testing::Test {
  protected:
@@ -109,7 +98,7 @@ TEST_F(RealData, MsdPortalVeinClippedToTheLiverHasItsTrunkAsRootAndOutletsInTheM
   const TriangleMesh surface = read_centerline_surface(out / "portal_vein.stl", ImportOptions{});
   const CenterlineResult lines = compute_centerlines(surface, CenterlineOptions{}, "portal vein");
   const GraphResult graph =
-      build_network(paths_of(lines), LengthUnit::kMillimetre, GraphOptions{}, "portal vein");
+      build_network(test::graph_paths(lines), LengthUnit::kMillimetre, GraphOptions{}, "portal vein");
   const Network& network = graph.network;
 
   // The root is the widest vessel (the trunk entering the hilum), up to the radius estimate's own
@@ -229,7 +218,8 @@ TEST_F(RealData, SimVascularAortaHasItsInletOnTheInletCapAndOneOutletPerIliacCap
     std::printf("measured: an outlet %.2f mm from an iliac cap's centre\n", nearest);
     EXPECT_LT(nearest, 1.0);
   }
-  const GraphResult graph = build_network(paths_of(lines), LengthUnit::kMillimetre, GraphOptions{}, "aorta");
+  const GraphResult graph =
+      build_network(test::graph_paths(lines), LengthUnit::kMillimetre, GraphOptions{}, "aorta");
   EXPECT_EQ(graph.network.vessels.size(), 3U);
   // SimVascular's whitespace `time flow` file reads as an inflow (its last time, 0.588 s, wraps to the
   // first over a period of 0.62 s).
@@ -268,7 +258,8 @@ TEST_F(RealData, AtlasPartsAreUnitedNotStitchedInsideOut) {
   EXPECT_GE(united.volume_mm3, largest - slack);
   const TriangleMesh surface = read_centerline_surface(out / "union.stl", ImportOptions{});
   const CenterlineResult lines = compute_centerlines(surface, CenterlineOptions{}, "atlas");
-  const GraphResult graph = build_network(paths_of(lines), LengthUnit::kMillimetre, GraphOptions{}, "atlas");
+  const GraphResult graph =
+      build_network(test::graph_paths(lines), LengthUnit::kMillimetre, GraphOptions{}, "atlas");
   std::printf("measured: atlas union: %zu centerlines, %zu vessels\n", lines.centerlines.size(),
               graph.network.vessels.size());
   EXPECT_GT(graph.network.vessels.size(), 3U);
