@@ -48,6 +48,12 @@ inline double law_wave_speed(WallLaw law, double g, double rho, double area) {
   return law == WallLaw::kOlufsen ? std::sqrt(g / (2.0 * rho * s)) : std::sqrt(g * s / (2.0 * rho));
 }
 
+// c² (the CFL guard compares squares: one square root fewer).
+inline double squared_wave_speed(WallLaw law, double g, double rho, double area) {
+  const double s = std::sqrt(area);
+  return law == WallLaw::kOlufsen ? g / (2.0 * rho * s) : g * s / (2.0 * rho);
+}
+
 // Φ(A) of the Riemann invariants u ± Φ(A).
 inline double law_phi(WallLaw law, double g, double rho, double area) {
   const double c = law_wave_speed(law, g, rho, area);

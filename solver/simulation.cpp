@@ -536,8 +536,11 @@ SimulationResult run(const Network& network, const SolverParameters& params, con
           const double q = v.flow_next[uj];
           if (!(a > 0.0)) fail(v.id, t_new, std::isnan(a) ? "area is NaN" : "area is not positive");
           if (!std::isfinite(q)) fail(v.id, t_new, "flow is not finite");
-          const double speed = std::abs(q / a) + v.wave_speed(j, a, rho);
-          if (!(speed <= courant_limit)) throw CflViolation{v.id, t_new, speed, courant_limit};
+          // |u| + c ≤ Δx/Δt, as c² ≤ (Δx/Δt − |u|)²: one square root per point instead of two.
+          const double room = courant_limit - std::abs(q / a);
+          if (!(room > 0.0 && squared_wave_speed(v.law, v.g[uj], rho, a) <= room * room)) {
+            throw CflViolation{v.id, t_new, std::abs(q / a) + v.wave_speed(j, a, rho), courant_limit};
+          }
         }
         v.area.swap(v.area_next);
         v.flow.swap(v.flow_next);
