@@ -261,7 +261,7 @@ std::size_t end_with_a_trunk(const std::vector<Candidate>& ends, const VoronoiGr
     if (same_end) continue;
     tried.push_back(e);
     if (shared_trunk_mm(ends, graph, e) < ends[e].radius_mm) continue;
-    if (e != widest) {
+    if (ends[e].radius_mm < ends[widest].radius_mm) {
       const std::string text = "the widest end, at " + point_text(ends[widest].position_mm) +
                                ", has no trunk shared by the lines; the inlet is the end at " +
                                point_text(ends[e].position_mm) + " (give --inlet to choose)";
@@ -353,8 +353,11 @@ EndChoice choose_ends(const CappedSurface& capped, const VoronoiGraph& graph,
   for (std::size_t e = 0; e < ends.size(); ++e) {
     if (e == inlet_idx) continue;
     const Candidate& c = ends[e];
-    if (c.end.is_tip && (skeleton_length_mm(c.end.voronoi_idx) < reach_mm ||
-                         distance_mm(c.position_mm, inlet_end.position_mm) < 2.0 * inlet_radius_mm)) {
+    // (An unreachable tip has no path: it is kept, for the path search to name it.)
+    const bool reachable = !backtrack(choice.from_inlet, c.end.voronoi_idx).empty();
+    if (c.end.is_tip && reachable &&
+        (skeleton_length_mm(c.end.voronoi_idx) < reach_mm ||
+         distance_mm(c.position_mm, inlet_end.position_mm) < 2.0 * inlet_radius_mm)) {
       ++n_at_inlet;
       continue;
     }

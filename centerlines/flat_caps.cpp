@@ -88,6 +88,12 @@ TriangleMesh open_flat_caps(const TriangleMesh& mesh, const FlatCapOptions& opti
       }
     }
     if (members.size() < options.min_triangles) continue;
+    // A region that already touches an opening is part of an open end, not a cap.
+    const bool on_an_opening = std::any_of(members.begin(), members.end(), [&](std::size_t t) {
+      const auto& nb = edges.neighbour[t];
+      return nb[0] < 0 || nb[1] < 0 || nb[2] < 0;
+    });
+    if (on_an_opening) continue;
     double region_area = 0.0, perimeter = 0.0, rim_cos_sum = 0.0, max_offset = 0.0;
     std::size_t n_rim_edges = 0;
     for (std::size_t t : members) {

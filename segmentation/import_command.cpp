@@ -1,6 +1,7 @@
 #include "segmentation/import_command.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <memory>
@@ -67,8 +68,13 @@ ImportResult run_import(const std::vector<std::filesystem::path>& inputs, const 
     // Parts that cross each other cannot be oriented as one surface: orienting them flips one part
     // inside-out, and everything downstream would measure it inverted.
     if (!allow_open) {
-      for (double v : piece_volumes_mm3(mesh)) {
-        require(v > 0.0, output, "surface",
+      const std::vector<double> volumes = piece_volumes_mm3(mesh);
+      double total = 0.0;
+      for (double v : volumes) total += std::abs(v);
+      // Round-off and flat double-sided pieces enclose about nothing: only a clearly negative piece is
+      // inside-out.
+      for (double v : volumes) {
+        require(v > -1e-6 * total, output, "surface",
                 "a piece of the merged surface encloses a negative volume (" + std::to_string(v) +
                     " mm^3: inside-out); the parts overlap or cross, so no orientation fits them all: unite "
                     "them with --union");

@@ -440,7 +440,7 @@ std::array<double, 3> masks_centre_mm(const std::map<std::string, Mask>& masks,
 SegmentReport run_segment(const SegmentOptions& options) {
   options.check();
   Inputs inputs = read_inputs(options);
-  const ImageGeometry& geometry = inputs.geometry;
+  const ImageGeometry geometry = inputs.geometry;  // a copy: `inputs` is released before the QC pictures
   for (const StructureSpec& s : options.structures) check_structure(s, geometry, options.input[s.input_idx]);
 
   // Unclipped structures first: a clip needs its tissue's mask.

@@ -336,11 +336,14 @@ SimulationPlan plan_simulation(const Network& network_in, const SolverParameters
                 " needed)");
     n_steps = *options.n_steps_per_period;
   }
-  plan.n_steps_per_period = n_steps;
-  plan.dt_s = period / n_steps;
   require(options.max_samples_per_period >= 2, "the recorded series need at least 2 samples per period");
   plan.sample_stride = (n_steps + options.max_samples_per_period - 1) / options.max_samples_per_period;
-  const int n_samples = (n_steps + plan.sample_stride - 1) / plan.sample_stride;
+  // A whole number of strides per period, so that the samples are evenly spaced over it and their
+  // plain means are the period's (more steps only lower the Courant number).
+  n_steps = plan.sample_stride * ((n_steps + plan.sample_stride - 1) / plan.sample_stride);
+  plan.n_steps_per_period = n_steps;
+  plan.dt_s = period / n_steps;
+  const int n_samples = n_steps / plan.sample_stride;
   plan.memory_bytes = estimate_memory_bytes(network, params, plan.n_points, n_steps, n_samples);
   return plan;
 }
@@ -560,8 +563,11 @@ SimulationResult run(const Network& network, const SolverParameters& params, con
     result.n_periods = period_idx + 1;
     progress.advance();
     result.mass_balance = network_balance(network, result.vessels, period);
+    // Relative to the mean inflow, or to a thousandth of its peak when the mean is near zero (an
+    // oscillating flow), so that a periodic state can always be recognised.
     const double stored_fraction =
-        std::abs(result.mass_balance.storage) / std::max(std::abs(result.mass_balance.inflow), 1e-300);
+        std::abs(result.mass_balance.storage) /
+        std::max({std::abs(result.mass_balance.inflow), 1e-3 * inflow.peak_magnitude(), 1e-300});
 
     // Periodicity of the inlet pressure against the previous period.
     const std::vector<double>& inlet_p = result.vessels[0].series[0].p;
@@ -612,8 +618,15 @@ SimulationResult simulate(const Network& network_in, const SolverParameters& par
           "CFL condition violated (|u| + c = " + format("%.6g", violation.speed_cm_per_s) +
           " cm/s exceeds dx/dt = " + format("%.6g", violation.limit_cm_per_s) + " cm/s)";
       if (restart >= options.max_cfl_restarts) fail(violation.vessel_id, violation.t_s, what);
-      // Δt small enough for the speed met, with a tenth to spare for the pulse to come.
+      // Δt small enough for the speed met, with a tenth to spare for the pulse to come. A speed many
+      // times the bound is no CFL problem but a blow-up, which a smaller step would only make slower.
+      constexpr double kLargestRestartRatio = 4.0;
       const double ratio = violation.speed_cm_per_s / violation.limit_cm_per_s;
+      if (!std::isfinite(ratio) || ratio > kLargestRestartRatio) {
+        fail(
+            violation.vessel_id, violation.t_s,
+            what + ": the solution is unstable there (check the inflow, the wall stiffness and the outlets)");
+      }
       attempt.n_steps_per_period = static_cast<int>(std::ceil(plan.n_steps_per_period * ratio * 1.1));
       Progress::note("solve: warning: vessel " + std::to_string(violation.vessel_id) + ": " + what +
                      " at t = " + format("%.4g", violation.t_s) + " s; restarting with " +
