@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -339,8 +340,10 @@ EndChoice choose_ends(const CappedSurface& capped, const VoronoiGraph& graph,
       std::max(inlet_end.radius_mm, graph.radius_mm[static_cast<std::size_t>(choice.inlet.voronoi_idx)]);
   const double reach_mm =
       options.tip_min_branch_radii * graph.radius_mm[static_cast<std::size_t>(choice.inlet.voronoi_idx)];
-  auto skeleton_length_mm = [&](int tip) {
+  // Skeleton length from the inlet, or none for a tip the inlet cannot reach.
+  auto skeleton_length_mm = [&](int tip) -> std::optional<double> {
     const std::vector<int> path = backtrack(choice.from_inlet, tip);
+    if (path.empty()) return std::nullopt;
     double length_mm = 0.0;
     for (std::size_t i = 1; i < path.size(); ++i) {
       length_mm += distance_mm(graph.positions_mm[static_cast<std::size_t>(path[i - 1])],
@@ -354,10 +357,10 @@ EndChoice choose_ends(const CappedSurface& capped, const VoronoiGraph& graph,
     if (e == inlet_idx) continue;
     const Candidate& c = ends[e];
     // (An unreachable tip has no path: it is kept, for the path search to name it.)
-    const bool reachable = !backtrack(choice.from_inlet, c.end.voronoi_idx).empty();
-    if (c.end.is_tip && reachable &&
-        (skeleton_length_mm(c.end.voronoi_idx) < reach_mm ||
-         distance_mm(c.position_mm, inlet_end.position_mm) < 2.0 * inlet_radius_mm)) {
+    const std::optional<double> length_mm =
+        c.end.is_tip ? skeleton_length_mm(c.end.voronoi_idx) : std::nullopt;
+    if (length_mm && (*length_mm < reach_mm ||
+                      distance_mm(c.position_mm, inlet_end.position_mm) < 2.0 * inlet_radius_mm)) {
       ++n_at_inlet;
       continue;
     }

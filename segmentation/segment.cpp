@@ -416,19 +416,11 @@ std::array<double, 3> masks_centre_mm(const std::map<std::string, Mask>& masks,
                                       const ImageGeometry& geometry) {
   std::array<double, 3> lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
   for (const auto& [name, mask] : masks) {
-    const ImageGeometry& g = mask.geometry;
-    for (std::size_t k = 0; k < g.size[2]; ++k) {
-      for (std::size_t j = 0; j < g.size[1]; ++j) {
-        for (std::size_t i = 0; i < g.size[0]; ++i) {
-          if (mask.voxels[g.linear_idx(i, j, k)] == 0) continue;
-          const std::array<double, 3> v{static_cast<double>(i), static_cast<double>(j),
-                                        static_cast<double>(k)};
-          for (int a = 0; a < 3; ++a) {
-            lo[a] = std::min(lo[a], v[a]);
-            hi[a] = std::max(hi[a], v[a]);
-          }
-        }
-      }
+    const std::optional<VoxelBox> box = nonzero_box(mask);
+    if (!box) continue;
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], static_cast<double>(box->lo[a]));
+      hi[a] = std::max(hi[a], static_cast<double>(box->hi[a]));
     }
   }
   if (lo[0] > hi[0]) return volume_centre_mm(geometry);

@@ -31,24 +31,10 @@ namespace {
 // spacing ∘ index (index in the full grid); the direction and origin are applied afterwards.
 vtkSmartPointer<vtkImageData> padded_crop(const Mask& mask, const std::string& item) {
   const ImageGeometry& g = mask.geometry;
-  std::array<std::size_t, 3> lo{g.size[0], g.size[1], g.size[2]};
-  std::array<std::size_t, 3> hi{0, 0, 0};
-  bool any = false;
-  for (std::size_t k = 0; k < g.size[2]; ++k) {
-    for (std::size_t j = 0; j < g.size[1]; ++j) {
-      const std::uint8_t* row = mask.voxels.data() + g.linear_idx(0, j, k);
-      for (std::size_t i = 0; i < g.size[0]; ++i) {
-        if (row[i] == 0) continue;
-        any = true;
-        const std::array<std::size_t, 3> v{i, j, k};
-        for (int a = 0; a < 3; ++a) {
-          lo[a] = std::min(lo[a], v[a]);
-          hi[a] = std::max(hi[a], v[a]);
-        }
-      }
-    }
-  }
-  require(any, "", item, "empty mask: there is no surface to extract");
+  const std::optional<VoxelBox> box = nonzero_box(mask);
+  require(box.has_value(), "", item, "empty mask: there is no surface to extract");
+  const std::array<std::size_t, 3>& lo = box->lo;
+  const std::array<std::size_t, 3>& hi = box->hi;
   std::array<int, 3> dims{};
   for (int a = 0; a < 3; ++a) dims[a] = static_cast<int>(hi[a] - lo[a]) + 3;
   auto image = vtkSmartPointer<vtkImageData>::New();
@@ -180,20 +166,10 @@ TriangleMesh surface_of(vtkImageData* image, double level, const ImageGeometry& 
 
 Volume isotropic_signed_distance(const Mask& mask, const std::string& item) {
   const ImageGeometry& g = mask.geometry;
-  std::array<std::size_t, 3> lo{g.size[0], g.size[1], g.size[2]}, hi{0, 0, 0};
-  for (std::size_t k = 0; k < g.size[2]; ++k) {
-    for (std::size_t j = 0; j < g.size[1]; ++j) {
-      for (std::size_t i = 0; i < g.size[0]; ++i) {
-        if (mask.voxels[g.linear_idx(i, j, k)] == 0) continue;
-        const std::array<std::size_t, 3> v{i, j, k};
-        for (int a = 0; a < 3; ++a) {
-          lo[a] = std::min(lo[a], v[a]);
-          hi[a] = std::max(hi[a], v[a]);
-        }
-      }
-    }
-  }
-  require(lo[0] <= hi[0], "", item, "empty mask: there is no surface to extract");
+  const std::optional<VoxelBox> box = nonzero_box(mask);
+  require(box.has_value(), "", item, "empty mask: there is no surface to extract");
+  const std::array<std::size_t, 3>& lo = box->lo;
+  const std::array<std::size_t, 3>& hi = box->hi;
   // The box plus two voxels of background on every side (beyond the image border: background too).
   Mask crop;
   crop.geometry = g;

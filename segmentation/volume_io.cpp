@@ -275,4 +275,26 @@ void write_mask(const std::filesystem::path& file, const Mask& mask) { write_itk
 
 void write_volume(const std::filesystem::path& file, const Volume& volume) { write_itk(file, volume); }
 
+std::optional<VoxelBox> nonzero_box(const Mask& mask) {
+  const ImageGeometry& g = mask.geometry;
+  VoxelBox box{{g.size[0], g.size[1], g.size[2]}, {0, 0, 0}};
+  bool any = false;
+  for (std::size_t k = 0; k < g.size[2]; ++k) {
+    for (std::size_t j = 0; j < g.size[1]; ++j) {
+      const std::uint8_t* row = mask.voxels.data() + g.linear_idx(0, j, k);
+      for (std::size_t i = 0; i < g.size[0]; ++i) {
+        if (row[i] == 0) continue;
+        any = true;
+        const std::array<std::size_t, 3> v{i, j, k};
+        for (int a = 0; a < 3; ++a) {
+          box.lo[a] = std::min(box.lo[a], v[a]);
+          box.hi[a] = std::max(box.hi[a], v[a]);
+        }
+      }
+    }
+  }
+  if (!any) return std::nullopt;
+  return box;
+}
+
 }  // namespace hepaflow

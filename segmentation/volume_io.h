@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <vector>
 
 namespace hepaflow {
@@ -48,6 +49,14 @@ struct Image {
 using Volume = Image<float>;           // intensities (CT: Hounsfield units)
 using LabelMap = Image<std::int32_t>;  // integer labels (0 = background)
 using Mask = Image<std::uint8_t>;      // 1 inside, 0 outside
+
+// The smallest index box [lo, hi] (inclusive) holding every non-zero voxel of `mask`, or none when the
+// mask is empty.
+struct VoxelBox {
+  std::array<std::size_t, 3> lo{0, 0, 0};
+  std::array<std::size_t, 3> hi{0, 0, 0};
+};
+std::optional<VoxelBox> nonzero_box(const Mask& mask);
 
 // Reads a 3-D scalar volume: NIfTI (.nii, .nii.gz, .hdr/.img), NRRD (.nrrd, .nhdr), MetaImage
 // (.mha, .mhd), one DICOM file (.dcm), or a folder holding one DICOM series (slices ordered by their
