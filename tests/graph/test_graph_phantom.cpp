@@ -120,7 +120,7 @@ TEST(GraphPhantom, RebuiltTreesEqualTheTruthInTopologyLengthsAndRadii) {
       EXPECT_LE(static_cast<int>(cleaned.removals.size()), n_short_terminals) << label;
       // The paths are the truth's own points, with nothing spurious to clean: compared with cleaning off.
       GraphOptions options;
-      options.cleaning.min_terminal_length_radii = 0.0;
+      options.cleaning = CleaningOptions::keep_all();
       const Tally tally = rebuild_and_compare(*truth, voxel_mm, label, options);
       std::printf(
           "%s: %d vessels, %d at least 3 voxels across (%d shorter than 5 radii); worst length error %.1f%% "

@@ -126,7 +126,7 @@ void graph_matches_truth(const Case& c) {
   EXPECT_GE(cleaned.network.vessels.size() + 2 * cleaned.removals.size(), truth.vessels.size()) << label;
 
   GraphOptions options;
-  options.cleaning.min_terminal_length_radii = 0.0;
+  options.cleaning = CleaningOptions::keep_all();
   const GraphResult result = build_network(paths, LengthUnit::kMillimetre, options, label);
   const Network& built = result.network;
   std::printf(

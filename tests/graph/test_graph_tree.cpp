@@ -255,7 +255,7 @@ TEST(GraphTree, SpuriousShortBranchIsRemovedAndReported) {
   EXPECT_NE(result.removals.front().find("spurious branch"), std::string::npos);
 
   GraphOptions keep_all;
-  keep_all.cleaning.min_terminal_length_radii = 0.0;
+  keep_all.cleaning = CleaningOptions::keep_all();
   EXPECT_EQ(build(with_stub.vmtk_paths(PathStyle{}), keep_all).network.vessels.size(), 3u);
 }
 
@@ -272,9 +272,45 @@ TEST(GraphTree, AShortRealBranchWhoseLumenReachesTwoParentRadiiIsKept) {
   tree.add_vessel(0, z, 35.0, 4.0, 4.0);
   tree.add_vessel(0, tilt(z, Eigen::Vector3d::UnitX(), 50.0), 7.0, 2.5, 2.5);
   GraphOptions keep_all;
-  keep_all.cleaning.min_terminal_length_radii = 0.0;
+  keep_all.cleaning = CleaningOptions::keep_all();
   const GraphResult traced = build(tree.vmtk_paths(PathStyle{}), keep_all);
   ASSERT_EQ(traced.network.vessels.size(), 3u);
+  const GraphResult result = build(tree.vmtk_paths(PathStyle{}));
+  EXPECT_EQ(result.network.vessels.size(), 3u);
+  EXPECT_TRUE(result.removals.empty());
+}
+
+TEST(GraphTree, ABluntEndJustPastAJunctionIsNoVesselOfItsOwn) {
+  // A 3 mm vessel that gives off a 2.5 mm daughter at 60 degrees and ends 2 mm later, bluntly, its
+  // sphere still full: the 2 mm stub's lumen reaches 2 + 3 = 5 mm from the branch point, past the
+  // length rule's 1.5 parent radii (4.5 mm), but only 2 mm (0.67 of its 3 mm radius) beyond the end
+  // sphere of its parent: its centerline never leaves the parent's lumen (min_exit_radii). What a
+  // thick CT slice makes of a vessel that the segmentation loses just past a branch.
+  TrueTree tree;
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  tree.add_root({0, 0, 0}, z, 40.0, 3.0, 3.0);
+  tree.add_vessel(0, tilt(z, Eigen::Vector3d::UnitX(), 60.0), 25.0, 2.5, 2.5);
+  tree.add_vessel(0, z, 2.0, 3.0, 3.0);
+  GraphOptions length_rule_only;
+  length_rule_only.cleaning.min_exit_radii = -1.0;
+  EXPECT_EQ(build(tree.vmtk_paths(PathStyle{}), length_rule_only).network.vessels.size(), 3u);
+  const GraphResult result = build(tree.vmtk_paths(PathStyle{}));
+  // The stub goes; the parent and its remaining daughter become one vessel of 40 + 25 mm.
+  ASSERT_EQ(result.network.vessels.size(), 1u);
+  EXPECT_NEAR(result.network.vessels[0].length, 65.0, 0.05 * 65.0);  // 5%: noise and the point spacing
+  ASSERT_EQ(result.removals.size(), 1u);
+  EXPECT_NE(result.removals.front().find("no lumen of its own"), std::string::npos);
+}
+
+TEST(GraphTree, ADaughterThatLeavesItsParentsWallByTwoRadiiIsKept) {
+  // The same junction with a daughter 6 mm long and 2 mm in radius at 45 degrees: it leaves the 3 mm
+  // parent's wall and runs on as a tube of its own, reaching well over one radius beyond the parent's
+  // lumen. Both rules keep it.
+  TrueTree tree;
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  tree.add_root({0, 0, 0}, z, 40.0, 3.0, 3.0);
+  tree.add_vessel(0, z, 30.0, 3.0, 3.0);
+  tree.add_vessel(0, tilt(z, Eigen::Vector3d::UnitX(), 45.0), 6.0, 2.0, 2.0);
   const GraphResult result = build(tree.vmtk_paths(PathStyle{}));
   EXPECT_EQ(result.network.vessels.size(), 3u);
   EXPECT_TRUE(result.removals.empty());

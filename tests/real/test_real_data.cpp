@@ -2,7 +2,8 @@
 //  - MSD Task08 case 002 (automatic liver and vessel label maps, 0.95 × 0.95 × 3.75 mm voxels): two
 //    label maps as one segment input, the portal vein clipped to 10 mm of the liver: the root is the
 //    widest vessel, it starts where the trunk enters the margin, every outlet lies within the margin,
-//    none on the inlet's cap, none twice; perfuse leaves out an outlet far from the tissue.
+//    none on the inlet's cap, none twice; at most 20% of the terminals are shorter than two parent
+//    radii and no junction has more than 4 daughters; perfuse leaves out an outlet far from the tissue.
 //  - SimVascular's demo aorta (closed surface in cm, caps labelled by ModelFaceID): the inlet is on
 //    the inlet cap (face 3), one outlet on each iliac cap (faces 4, 5), no spur on the inlet's cap;
 //    its whitespace inflow.flow reads.
@@ -137,7 +138,10 @@ TEST_F(RealData, MsdPortalVeinClippedToTheLiverHasItsTrunkAsRootAndOutletsInTheM
       EXPECT_GT(distance(lines.outlets_mm[a], lines.outlets_mm[b]), 0.1) << "outlets " << a << ", " << b;
     }
   }
-  // Thick-slice spurs (issue item 3, not yet met: measured, not asserted).
+  // Thick-slice spurs (3.75 mm slices): at most 20% of the terminals shorter than two parent radii and
+  // no junction of more than 4 daughters (the issue's bounds; a vessel's true daughters part at
+  // distinct points, and a CT-resolved portal tree has short terminals where a branch leaves the
+  // field, not as the rule).
   std::size_t n_short = 0, most_daughters = 0;
   for (const Vessel& v : network.vessels) {
     most_daughters = std::max(most_daughters, v.children.size());
@@ -145,13 +149,14 @@ TEST_F(RealData, MsdPortalVeinClippedToTheLiverHasItsTrunkAsRootAndOutletsInTheM
       ++n_short;
   }
   const std::size_t n_terminals = network.terminal_ids().size();
+  const double short_share = static_cast<double>(n_short) / static_cast<double>(n_terminals);
   std::printf(
       "measured: %zu vessels, %zu terminals, root radius %.2f mm (widest %.2f), length %.1f mm; outlets at "
-      "most "
-      "%.2f mm from the liver; terminals shorter than 2 parent radii %zu (%.0f%%); most daughters %zu\n",
+      "most %.2f mm from the liver; terminals shorter than 2 parent radii %zu (%.0f%%); most daughters %zu\n",
       network.vessels.size(), n_terminals, max_radius(network.root()), widest, network.root().length,
-      worst_outlet_d, n_short, 100.0 * static_cast<double>(n_short) / static_cast<double>(n_terminals),
-      most_daughters);
+      worst_outlet_d, n_short, 100.0 * short_share, most_daughters);
+  EXPECT_LE(short_share, 0.20);
+  EXPECT_LE(most_daughters, 4U);
   fs::remove_all(out);
 }
 
