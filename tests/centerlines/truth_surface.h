@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "graph/network.h"
 #include "phantom/phantom.h"
@@ -21,19 +23,21 @@ namespace hepaflow::test {
 // each, so the folder is named by the test, the process and the case. The caller removes it.
 struct TestPhantom {
   std::filesystem::path folder;  // what make_phantom wrote
-  double voxel_mm = 0.0;         // the (isotropic) voxel size
+  double voxel_mm = 0.0;         // the voxel size (the first axis' if anisotropic)
   Network truth;                 // the truth network of `tree`
 };
 inline TestPhantom make_test_phantom(const std::string& test_name, double size, std::uint64_t seed,
-                                     const std::string& tree) {
+                                     const std::string& tree, std::vector<double> voxel_size_mm = {0.8}) {
   TestPhantom phantom;
-  phantom.folder = std::filesystem::temp_directory_path() /
-                   ("hepaflow_" + test_name + "_" + std::to_string(::getpid()) + "_" + tree + "_" +
-                    std::to_string(size) + "_" + std::to_string(seed));
+  phantom.folder =
+      std::filesystem::temp_directory_path() /
+      ("hepaflow_" + test_name + "_" + std::to_string(::getpid()) + "_" + tree + "_" + std::to_string(size) +
+       "_" + std::to_string(seed) + "_" + std::to_string(voxel_size_mm.back()));
   std::filesystem::remove_all(phantom.folder);
   PhantomOptions options;
   options.size = size;
   options.seed = seed;
+  options.voxel_size_mm = std::move(voxel_size_mm);
   make_phantom(options, phantom.folder);
   phantom.voxel_mm = options.voxel_size_mm.front();
   phantom.truth = read_network(phantom.folder / "truth" / (tree + ".network.json"));

@@ -287,5 +287,53 @@ TEST(GraphPipelinePhantom, Seed3PortalVein) {
   graph_matches_truth({.size = 0.8, .seed = 3, .tree = "portal_vein"});
 }
 
+// The truth terminals whose end a terminal of `built` reaches: its last point within three of the
+// truth terminal's radii (at least 4 mm: a slice and a bit, for the thick-slice phantom) of the end.
+std::vector<int> reached_truth_terminals(const Network& built, const Network& truth) {
+  std::vector<int> reached;
+  for (int t : truth.terminal_ids()) {
+    const Vessel& end_vessel = truth.vessels[static_cast<std::size_t>(t)];
+    const Eigen::Vector3d end = position_of(end_vessel.points.back());
+    const double tolerance = std::max(3.0 * end_vessel.radius_out, 4.0);
+    for (int b : built.terminal_ids()) {
+      if ((position_of(built.vessels[static_cast<std::size_t>(b)].points.back()) - end).norm() < tolerance) {
+        reached.push_back(t);
+        break;
+      }
+    }
+  }
+  return reached;
+}
+
+// Thick slices (0.95 x 0.95 x 3.75 mm, the MSD label map's grid): the cleaning rules, which remove the
+// traces that thick slices make (graph/cleaning.h), lose no real branch: every truth terminal that a
+// terminal of the uncleaned network reaches is still reached after cleaning, and no cleaned terminal is
+// shorter than two parent radii.
+TEST(GraphPipelinePhantom, ThickSliceCleaningLosesNoRealBranch) {
+  Progress::set_quiet(true);
+  const test::TestPhantom phantom =
+      test::make_test_phantom("test_graph_pipeline_phantom", 1.0, 1, "portal_vein", {0.95, 0.95, 3.75});
+  const std::vector<CenterlinePolyline> paths =
+      pipeline_centerlines(phantom.folder, phantom.truth, "portal_vein");
+  GraphOptions keep_all;
+  keep_all.cleaning = CleaningOptions::keep_all();
+  const Network uncleaned = build_network(paths, LengthUnit::kMillimetre, keep_all, "thick").network;
+  const GraphResult cleaned = build_network(paths, LengthUnit::kMillimetre, GraphOptions{}, "thick");
+  const std::vector<int> before = reached_truth_terminals(uncleaned, phantom.truth);
+  const std::vector<int> after = reached_truth_terminals(cleaned.network, phantom.truth);
+  std::printf(
+      "measured: thick-slice phantom portal vein: truth %zu terminals; uncleaned %zu terminals reaching %zu "
+      "of them; cleaned %zu terminals (%zu removals) reaching %zu\n",
+      phantom.truth.terminal_ids().size(), uncleaned.terminal_ids().size(), before.size(),
+      cleaned.network.terminal_ids().size(), cleaned.removals.size(), after.size());
+  EXPECT_EQ(after, before);
+  for (int id : cleaned.network.terminal_ids()) {
+    const Vessel& v = cleaned.network.vessels[static_cast<std::size_t>(id)];
+    const Vessel& parent = cleaned.network.vessels[static_cast<std::size_t>(*v.parent)];
+    EXPECT_GE(v.length, 2.0 * parent.radius_out) << "terminal " << id;
+  }
+  std::filesystem::remove_all(phantom.folder);
+}
+
 }  // namespace
 }  // namespace hepaflow
