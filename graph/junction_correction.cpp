@@ -238,6 +238,8 @@ void JunctionCorrectionOptions::check() const {
                  "must be in [0, 1)");
   require_option(axis_window_radii > 0.0, "junction_axis_radii", "must be positive");
   require_option(min_separation_radii >= 0.0, "junction_min_separation_radii", "must be zero or positive");
+  require_option(max_daughters == 0 || max_daughters >= 2, "junction_max_daughters",
+                 "must be 0 (no limit) or at least 2");
 }
 
 std::vector<JunctionShift> correct_junctions(Network& network, const JunctionCorrectionOptions& options) {
@@ -268,6 +270,11 @@ std::vector<CloseJunctions> close_junctions(const Network& corrected,
   std::vector<CloseJunctions> candidates;
   for (const Vessel& v : corrected.vessels) {
     if (!v.parent || v.children.size() < 2 || v.points.size() < 2) continue;
+    // Merged, the parent's junction would have its other daughters and all of v's.
+    const std::size_t merged_daughters =
+        corrected.vessels[static_cast<std::size_t>(*v.parent)].children.size() - 1 + v.children.size();
+    if (options.max_daughters > 0 && merged_daughters > static_cast<std::size_t>(options.max_daughters))
+      continue;
     const double radius = 0.5 * (v.radius_in + v.radius_out);
     const double separation = (position_of(v.points.back()) - position_of(v.points.front())).norm();
     if (separation < options.min_separation_radii * radius) candidates.push_back({v.id, separation, radius});

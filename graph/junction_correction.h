@@ -72,6 +72,10 @@ struct JunctionCorrectionOptions {
   // is no vessel: the two are one junction (0: never merge). 1: two estimates of one branch point, each
   // good to half a radius, lie within a radius of each other.
   double min_separation_radii = 1.0;
+  // Close junctions are not merged into one of more daughters than this (0: no limit). 4: a vascular
+  // junction splits in two, now and then in three or four; what has more is branches parting in turn
+  // that a thick slice or a bulb brought close together, and it stays a short chain of junctions.
+  int max_daughters = 4;
 
   template <class Fields>
   void fields(Fields& f) {
@@ -84,6 +88,8 @@ struct JunctionCorrectionOptions {
     f("junction_min_separation_radii", min_separation_radii,
       "corrected junctions closer than this many radii of the vessel between them are one junction (0: "
       "never)");
+    f("junction_max_daughters", max_daughters,
+      "close junctions are not merged into one of more daughters than this (0: no limit)");
   }
   void check() const;
 };
