@@ -45,3 +45,9 @@ target_link_libraries(bench_centerlines PRIVATE hepaflow_centerlines hepaflow_ph
 # correction and writing (issue 6).
 add_executable(bench_graph bench_graph.cpp)
 target_link_libraries(bench_graph PRIVATE hepaflow_graph hepaflow_phantom)
+
+# bench_solver_accuracy: the solver's grid, accuracy against speed (issue 13): the 9-vessel case and the
+# phantom's two trees on the old 10 points/cm, the default wavelength grid and any other, each against a
+# refined reference grid (RMS of p and q at three points of every vessel; CPU time, periods, steps).
+add_executable(bench_solver_accuracy bench_solver_accuracy.cpp)
+target_link_libraries(bench_solver_accuracy PRIVATE hepaflow_solver hepaflow_phantom)

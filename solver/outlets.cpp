@@ -57,7 +57,7 @@ Outlet::Outlet(const OutletParameters& p, const SolverParameters& all, double r_
       p_ref_ = outlet_reference_pressure(p, all);
       const StructuredTreeParameters tree = structured_tree_of(p, all, r_out_cm);
       tree.check();
-      z_ = structured_tree_impulse_response(tree, n_steps_per_period);
+      z_ = structured_tree_impulse_response(tree, n_steps_per_period, all.numerics.impedance_harmonics);
       steady_resistance_ = dt_s * std::accumulate(z_.begin(), z_.end(), 0.0);
       naive_ = naive_convolution;
       reset(q_initial);

@@ -103,8 +103,13 @@ void OutletParameters::check(const std::filesystem::path& file, const std::strin
 
 void NumericsParameters::check(const std::filesystem::path& file) const {
   require(positive(points_per_cm), file, "numerics.points_per_cm", "must be positive");
+  require(harmonics >= 1, file, "numerics.harmonics", "must be at least 1");
+  require(positive(points_per_wavelength), file, "numerics.points_per_wavelength", "must be positive");
+  require(std::isfinite(max_taper_per_interval) && max_taper_per_interval >= 0.0, file,
+          "numerics.max_taper_per_interval", "must be zero (no limit) or positive");
   require(min_points >= 3, file, "numerics.min_points", "must be at least 3");
   require(positive(cfl) && cfl < 1.0, file, "numerics.cfl", "must be in (0, 1)");
+  require(impedance_harmonics >= 0, file, "numerics.impedance_harmonics", "must be at least 0");
   require(positive(periodicity_tolerance), file, "numerics.periodicity_tolerance", "must be positive");
   require(positive(storage_tolerance), file, "numerics.storage_tolerance", "must be positive");
   require(positive(pulse_floor_mmHg), file, "numerics.pulse_floor_mmHg", "must be positive");
@@ -160,7 +165,11 @@ SolverParameters read_parameters(const std::filesystem::path& file) {
   read_options(toml_section(root, "wall", file), p.wall, file, "wall", base);
   read_options(toml_section(root, "flow", file), p.flow, file, "flow", base);
   read_options(toml_section(root, "outlet", file), p.outlet, file, "outlet", base);
-  read_options(toml_section(root, "numerics", file), p.numerics, file, "numerics", base);
+  const toml::table& numerics = toml_section(root, "numerics", file);
+  read_options(numerics, p.numerics, file, "numerics", base);
+  // A points_per_cm of its own asks for that grid (the files of before the wavelength grid).
+  if (numerics.count("points_per_cm") == 1 && numerics.count("grid") == 0)
+    p.numerics.grid = GridSpacing::kPointsPerCm;
   p.vessel_walls = read_overrides(root, "vessels", p.wall, file);
   p.terminal_outlets = read_overrides(root, "terminals", p.outlet, file);
   p.check(file);

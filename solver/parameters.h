@@ -6,7 +6,7 @@
 //   [wall]      law = "olufsen" | "sqrt_area", k1.., k2.., k3.., young_modulus.., thickness_cm, p0_mmHg
 //   [flow]      period_s, profile = "stokes" | "power_law", gamma
 //   [outlet]    the default outlet of every terminal: kind = "structured_tree" | "rcr" | "resistance"
-//   [numerics]  points_per_cm, cfl, periodicity_tolerance, max_periods, ...
+//   [numerics]  grid = "wavelength" | "points_per_cm", harmonics, points_per_wavelength, cfl, ...
 //   [vessels.<id>]    per-vessel wall overrides (any [wall] key)
 //   [terminals.<id>]  per-terminal outlet overrides (any [outlet] key)
 //
@@ -134,10 +134,37 @@ inline std::array<std::pair<JunctionPressure, const char*>, 2> enum_names(Juncti
   return {{{JunctionPressure::kStatic, "static"}, {JunctionPressure::kTotal, "total"}}};
 }
 
+enum class GridSpacing {
+  // Each vessel's Δx a fraction of the shortest wavelength that matters in it: Δx = c0·T/(K·m), c0 its
+  // slowest reference wave speed, K the harmonics resolved, m the points per wavelength of the K-th.
+  kWavelength,
+  kPointsPerCm,  // the same number of points per cm in every vessel
+};
+inline std::array<std::pair<GridSpacing, const char*>, 2> enum_names(GridSpacing /*tag*/) {
+  return {{{GridSpacing::kWavelength, "wavelength"}, {GridSpacing::kPointsPerCm, "points_per_cm"}}};
+}
+
 struct NumericsParameters {
-  double points_per_cm = 10.0;  // grid resolution along each vessel
+  // A parameter file that sets points_per_cm and not grid gets grid = points_per_cm (read_parameters),
+  // so that files written before the wavelength grid keep their grid.
+  GridSpacing grid = GridSpacing::kWavelength;
+  // The wavelength grid: the inflows of the liver and of the systemic arteries carry next to nothing
+  // above their 20th harmonic, and 10 points per wavelength of that harmonic keep the periodic
+  // solution within 0.5% RMS of a converged grid (bench/bench_solver_accuracy.cpp).
+  int harmonics = 20;
+  double points_per_wavelength = 10.0;
+  // ... and a tapered vessel gets intervals enough that r0 changes by at most this fraction from one
+  // grid point to the next (0: no limit). 0.05: a real hepatic vein widening 1.7 -> 3.4 mm over 35 mm
+  // on 5 points went supercritical at its inlet within a period, on 21 it runs.
+  double max_taper_per_interval = 0.05;
+  double points_per_cm = 10.0;  // grid = points_per_cm: grid resolution along each vessel
   int min_points = 5;           // fewest grid points of a vessel (short vessels)
   double cfl = 0.5;             // Δt = cfl·min(Δx/c0) at the reference state, rounded so T/Δt is whole
+  // Structured trees: Z(ω) at every harmonic up to twice this, above at a relative spacing of 1/this
+  // and interpolated (structured_tree_impulse_response); 0 evaluates all N/2 + 1. About a hundred tree
+  // evaluations per outlet instead of thousands, with every harmonic of the grid's 20 exact; the
+  // periodic solution agrees with that of every harmonic to 1e-5 (bench/bench_solver_accuracy.cpp).
+  int impedance_harmonics = 16;
   double periodicity_tolerance = 1e-3;  // max|p_k − p_{k−1}| at the inlet over the pulse pressure
   // ... and the volume the network stored over the period, over the volume that flowed in: periodic
   // means that outflow equals inflow to this fraction.
@@ -156,9 +183,17 @@ struct NumericsParameters {
 
   template <class F>
   void fields(F& f) {
-    f("points_per_cm", points_per_cm, "grid points per cm of vessel length");
+    f("grid", grid, "how each vessel's grid spacing is chosen");
+    f("harmonics", harmonics, "grid = wavelength: highest harmonic of the period resolved");
+    f("points_per_wavelength", points_per_wavelength,
+      "grid = wavelength: grid points per wavelength of that harmonic");
+    f("max_taper_per_interval", max_taper_per_interval,
+      "grid = wavelength: most relative change of a tapered vessel's radius between grid points (0: any)");
+    f("points_per_cm", points_per_cm, "grid = points_per_cm: grid points per cm of vessel length");
     f("min_points", min_points, "fewest grid points per vessel");
     f("cfl", cfl, "Courant number of the reference state (0 < cfl < 1)");
+    f("impedance_harmonics", impedance_harmonics,
+      "structured trees: Z at every harmonic up to this, sparser and interpolated above (0: all)");
     f("periodicity_tolerance", periodicity_tolerance,
       "stop when max |p_k - p_(k-1)| at the inlet / pulse pressure is below this");
     f("storage_tolerance", storage_tolerance,

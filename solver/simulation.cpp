@@ -31,15 +31,41 @@ double seconds_since(Clock::time_point start) {
   throw Error("", "vessel " + std::to_string(vessel_id), problem + " at t = " + std::to_string(t_s) + " s");
 }
 
+}  // namespace
+
+double grid_points(const Vessel& vessel_cm, const SolverParameters& params) {
+  const NumericsParameters& num = params.numerics;
+  double n_intervals = std::round(vessel_cm.length * num.points_per_cm);
+  if (num.grid == GridSpacing::kWavelength) {
+    // The stiffness laws are monotone in r0, so the slowest reference wave speed is at one end.
+    const WallParameters& wall = params.wall_of(vessel_cm.id);
+    const double f = std::min(wall.stiffness(vessel_cm.radius_in), wall.stiffness(vessel_cm.radius_out));
+    const double c0 = std::sqrt(f / (2.0 * params.blood.density_g_per_cm3));
+    const double dx_max = c0 * params.flow.period_s / (num.harmonics * num.points_per_wavelength);
+    n_intervals = std::ceil(vessel_cm.length / dx_max - 1e-9);
+    // A tapered vessel's characteristics cross a changing r0 between neighbours: the boundary values
+    // at its ends stay consistent only while r0 changes little per interval (r0 is linear in x, so
+    // the relative change is largest at the narrow end).
+    const double taper = std::abs(vessel_cm.radius_out - vessel_cm.radius_in) /
+                         std::min(vessel_cm.radius_in, vessel_cm.radius_out);
+    if (num.max_taper_per_interval > 0.0) {
+      n_intervals = std::max(n_intervals, std::ceil(taper / num.max_taper_per_interval - 1e-9));
+    }
+  }
+  double n = std::max(static_cast<double>(num.min_points), n_intervals + 1.0);
+  if (std::fmod(n, 2.0) == 0.0) n += 1.0;
+  return n;
+}
+
+namespace {
+
 VesselModel make_vessel(const Vessel& vessel, const SolverParameters& params) {
   const WallParameters& wall = params.wall_of(vessel.id);
-  const NumericsParameters& num = params.numerics;
   VesselModel v;
   v.id = vessel.id;
   v.law = wall.law;
   v.length_cm = vessel.length;
-  int n = std::max(num.min_points, static_cast<int>(std::lround(vessel.length * num.points_per_cm)) + 1);
-  if (n % 2 == 0) ++n;
+  const int n = static_cast<int>(grid_points(vessel, params));
   v.n_points = n;
   v.dx_cm = vessel.length / (n - 1);
   v.p0 = wall.p0_mmHg * kDynPerCm2PerMmHg;
@@ -229,18 +255,18 @@ void add_single_segment_tree_warnings(const Network& network, const SolverParame
 }
 
 // The grid size, counted before any vessel is built (a vessel's arrays are allocated with it).
-void check_grid_size(const Network& network, const NumericsParameters& num) {
+void check_grid_size(const Network& network, const SolverParameters& params) {
+  const NumericsParameters& num = params.numerics;
   double n_points = 0.0;
-  for (const Vessel& vessel : network.vessels) {
-    n_points +=
-        std::max(static_cast<double>(num.min_points), std::round(vessel.length * num.points_per_cm) + 1.0);
-  }
+  for (const Vessel& vessel : network.vessels) n_points += grid_points(vessel, params);
   if (!(n_points <= num.max_grid_points)) {
-    throw Error("", "numerics.max_grid_points",
-                "the grid would have " + format("%.3g", n_points) + " points over " +
-                    std::to_string(network.vessels.size()) + " vessels, more than the limit " +
-                    format("%.3g", num.max_grid_points) +
-                    "; lower numerics.points_per_cm or min_points, or raise the limit");
+    throw Error(
+        "", "numerics.max_grid_points",
+        "the grid would have " + format("%.3g", n_points) + " points over " +
+            std::to_string(network.vessels.size()) + " vessels, more than the limit " +
+            format("%.3g", num.max_grid_points) +
+            "; coarsen the grid (numerics.points_per_wavelength, points_per_cm or min_points) or raise "
+            "the limit");
   }
 }
 
@@ -368,7 +394,7 @@ int cfl_steps_per_period(const std::vector<VesselModel>& vessels, const SolverPa
     throw Error("", "numerics.cfl",
                 "the CFL condition needs " + format("%.3g", n_steps) +
                     " time steps per period (dt = " + format("%.3g", dt_max) +
-                    " s); check the shortest vessels, numerics.points_per_cm and the wall stiffness");
+                    " s); check the shortest vessels, the grid (numerics) and the wall stiffness");
   }
   return static_cast<int>(n_steps);
 }
@@ -788,7 +814,7 @@ std::vector<std::string> SimulationPlan::describe() const {
 SimulationPlan plan_simulation(const Network& network_in, const SolverParameters& params,
                                const InflowWaveform& inflow, const SimulationOptions& options) {
   const Network network = convert_length_unit(network_in, LengthUnit::kCentimetre);
-  check_grid_size(network, params.numerics);
+  check_grid_size(network, params);
   const std::vector<VesselModel> vessels = build_vessels(network, params);
   SimulationPlan plan;
   count_grid(network, vessels, plan);
@@ -829,19 +855,34 @@ int steps_after_cfl_violation(const CflViolation& violation, int n_steps_per_per
 
 }  // namespace
 
-SimulationResult simulate(const Network& network_in, const SolverParameters& params,
+SimulationResult simulate(const Network& network_in, const SolverParameters& params_in,
                           const InflowWaveform& inflow, const SimulationOptions& options) {
   const Network network = convert_length_unit(network_in, LengthUnit::kCentimetre);
+  SolverParameters params = params_in;
   SimulationOptions attempt = options;
+  std::string fallback;
   for (int restart = 0;; ++restart) {
     const SimulationPlan plan = plan_simulation(network, params, inflow, attempt);
     try {
-      SimulationResult result = Run(network, params, inflow, attempt, plan).execute();
-      result.n_cfl_restarts = restart;
-      return result;
-    } catch (const CflViolation& violation) {
-      attempt.n_steps_per_period =
-          steps_after_cfl_violation(violation, plan.n_steps_per_period, restart < options.max_cfl_restarts);
+      try {
+        SimulationResult result = Run(network, params, inflow, attempt, plan).execute();
+        result.n_cfl_restarts = restart;
+        if (!fallback.empty()) result.plan.warnings.push_back(fallback);
+        return result;
+      } catch (const CflViolation& violation) {
+        attempt.n_steps_per_period =
+            steps_after_cfl_violation(violation, plan.n_steps_per_period, restart < options.max_cfl_restarts);
+      }
+    } catch (const Error& e) {
+      // The wavelength grid is coarse in long vessels, and on some strongly tapered networks the
+      // scheme blows up there (the flow turns supercritical at an end) where the uniform grid of
+      // points_per_cm runs: the run is made again on that grid, once, and says so.
+      if (params.numerics.grid != GridSpacing::kWavelength || !options.grid_fallback) throw;
+      fallback = std::string(e.what()) + " on the wavelength grid; ran again on the uniform grid of " +
+                 format("%g", params.numerics.points_per_cm) + " points per cm";
+      Progress::note("solve: warning: " + fallback);
+      params.numerics.grid = GridSpacing::kPointsPerCm;
+      attempt = options;
     }
   }
 }

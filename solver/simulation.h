@@ -34,6 +34,9 @@ struct SimulationOptions {
   // A CFL violation during the run restarts it with a Δt small enough for the speed met, at most
   // this many times, before it is an Error.
   int max_cfl_restarts = 3;
+  // A run on the wavelength grid that fails (NaN, supercritical flow, a blow-up) is made again on the
+  // uniform grid of numerics.points_per_cm, once, with a warning in the plan.
+  bool grid_fallback = true;
 };
 
 // Time series of one point over the last period, sampled at t_k = k·sample_dt_s from its start.
@@ -111,6 +114,13 @@ struct SimulationResult {
   SimulationTimings timings;
   double wall_time_s = 0.0;
 };
+
+// The grid points of a vessel (lengths in cm): grid = wavelength gives Δx ≤ c0·T/(K·m) (c0 the
+// vessel's slowest reference wave speed sqrt(f/(2ρ)), K harmonics, m points per wavelength), so that
+// with Δt = cfl·min(Δx/c0) the Courant number is about the same in every vessel; grid = points_per_cm
+// gives round(L·points_per_cm) intervals. At least min_points, and odd so that the midpoint is a grid
+// point. A double, so that a mistyped resolution is counted before it overflows.
+double grid_points(const Vessel& vessel_cm, const SolverParameters& params);
 
 // Runs the network (any length unit) with the parameters and inflow. Errors name the vessel or
 // junction and the time (NaN, non-positive area, CFL, non-convergence) or say that periodicity was

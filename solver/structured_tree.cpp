@@ -355,12 +355,44 @@ std::vector<double> impulse_response_from_spectrum(const std::vector<Complex>& z
   return z;
 }
 
-std::vector<double> structured_tree_impulse_response(const StructuredTreeParameters& p, int n_samples) {
+namespace {
+
+// The harmonics at which Z is evaluated: all up to exact_harmonics, then spaced by k/exact_harmonics,
+// always including the last bin.
+std::vector<int> evaluated_harmonics(int n_bins, int exact_harmonics) {
+  std::vector<int> harmonics;
+  int k = 0;
+  while (k < n_bins) {
+    harmonics.push_back(k);
+    const int step = exact_harmonics > 0 ? std::max(1, k / exact_harmonics) : 1;
+    k += step;
+  }
+  if (harmonics.back() != n_bins - 1) harmonics.push_back(n_bins - 1);
+  return harmonics;
+}
+
+}  // namespace
+
+std::vector<double> structured_tree_impulse_response(const StructuredTreeParameters& p, int n_samples,
+                                                     int exact_harmonics) {
   require(n_samples >= 1, "", "impulse response",
           "needs at least one sample, got " + std::to_string(n_samples));
-  std::vector<double> omega(static_cast<std::size_t>(n_samples) / 2 + 1);
-  for (std::size_t k = 0; k < omega.size(); ++k) omega[k] = 2.0 * std::numbers::pi * k / p.period_s;
-  return impulse_response_from_spectrum(structured_tree_impedance(p, omega), p.period_s, n_samples);
+  const int n_bins = n_samples / 2 + 1;
+  const std::vector<int> harmonics = evaluated_harmonics(n_bins, exact_harmonics);
+  std::vector<double> omega(harmonics.size());
+  for (std::size_t i = 0; i < harmonics.size(); ++i)
+    omega[i] = 2.0 * std::numbers::pi * harmonics[i] / p.period_s;
+  const std::vector<Complex> z_evaluated = structured_tree_impedance(p, omega);
+  std::vector<Complex> z_k(static_cast<std::size_t>(n_bins));
+  for (std::size_t i = 0; i + 1 < harmonics.size(); ++i) {
+    const int k0 = harmonics[i], k1 = harmonics[i + 1];
+    for (int k = k0; k < k1; ++k) {
+      const double w = static_cast<double>(k - k0) / (k1 - k0);
+      z_k[static_cast<std::size_t>(k)] = (1.0 - w) * z_evaluated[i] + w * z_evaluated[i + 1];
+    }
+  }
+  z_k.back() = z_evaluated.back();
+  return impulse_response_from_spectrum(z_k, p.period_s, n_samples);
 }
 
 }  // namespace hepaflow::solver

@@ -57,7 +57,14 @@ std::vector<std::complex<double>> structured_tree_impedance(const StructuredTree
 // It costs N/2 + 1 tree evaluations, each one pass over the distinct segments, so it grows with N and
 // with the number of distinct segments (smaller r_min). Safe to call from several threads: FFTW
 // planning holds fftw_planner_mutex() of solver/fftw_planner.h.
-std::vector<double> structured_tree_impulse_response(const StructuredTreeParameters& p, int n_samples);
+//
+// With exact_harmonics = K > 0, Z is evaluated at every harmonic k ≤ K only; above K at harmonics
+// spaced by at most k/K (a fixed relative spacing, so the count grows with log N instead of N) and
+// linearly interpolated between them. Above the harmonics that a network's grid carries, Z only shapes
+// what the grid cannot resolve, and the tree's impedance there is smooth: its waves are damped
+// within the first segments. 0 evaluates every harmonic.
+std::vector<double> structured_tree_impulse_response(const StructuredTreeParameters& p, int n_samples,
+                                                     int exact_harmonics = 0);
 
 // The same impedance by the plain recursion over every segment of the tree (no memo): cost grows
 // with the number of segments, so it is for testing the memoised form only.

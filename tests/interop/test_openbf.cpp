@@ -138,6 +138,8 @@ TEST_F(OpenBF, HandWrittenBifurcationSolvesWithOutflowEqualToInflow) {
   const Model model = read_openbf(kBifurcation);
   solver::SolverParameters p = model.params;
   p.numerics.cfl = 0.5;
+  // The uniform grid this test's tolerances were set on (the inflow's mean sampled at its Δt to 1e-6).
+  p.numerics.grid = solver::GridSpacing::kPointsPerCm;
   p.numerics.points_per_cm = 5.0;
   const solver::InflowWaveform inflow(model.inflow->t_s, model.inflow->q_ml_per_s, p.flow.period_s);
   const solver::SimulationResult r = solver::simulate(model.network, p, inflow);

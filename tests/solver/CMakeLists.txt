@@ -11,6 +11,7 @@ hepaflow_add_test(test_solver_verification SOURCES test_solver_verification.cpp 
 hepaflow_add_test(test_solver_networks SOURCES test_solver_networks.cpp LINKS hepaflow_solver LABELS solver)
 hepaflow_add_test(test_solver_phantom SOURCES test_solver_phantom.cpp LINKS hepaflow_solver hepaflow_phantom
                   LABELS solver)
+hepaflow_add_test(test_solver_grid SOURCES test_solver_grid.cpp LINKS hepaflow_solver LABELS solver)
 hepaflow_add_test(test_solver_mass_balance SOURCES test_solver_mass_balance.cpp LINKS hepaflow_solver
                   LABELS solver)
 hepaflow_add_test(test_pvd_series SOURCES test_pvd_series.cpp LINKS hepaflow_solver VTK::IOXMLParser LABELS solver)

@@ -112,6 +112,25 @@ TEST_F(SolverMassBalance, TaperHeavyTreeWithEveryOutletKind) {
   }
 }
 
+TEST_F(SolverMassBalance, ARunThatBlowsUpOnTheWavelengthGridIsMadeAgainOnTheUniformGrid) {
+  // The taper-heavy tree with RCR outlets turns supercritical at a terminal's outlet within its first
+  // period on the wavelength grid (an open problem of that grid's long intervals in tapered vessels;
+  // the uniform 10 points per cm runs it): simulate runs it again on the uniform grid and says so.
+  const Network network = murray_tree("tapered", 0.5, 7, 12.0, 0.6);
+  SolverParameters p = parameters(WallLaw::kOlufsen, OutletKind::kRcr);
+  p.outlet.r1_dyn_s_per_cm5 = 20000.0;
+  p.outlet.r2_dyn_s_per_cm5 = 200000.0;
+  p.outlet.c_cm5_per_dyn = 1e-6;
+  SimulationOptions no_fallback;
+  no_fallback.grid_fallback = false;
+  EXPECT_THROW(simulate(network, p, pulsatile_inflow(4.0, p.flow.period_s), no_fallback), Error);
+  const SimulationResult r = simulate(network, p, pulsatile_inflow(4.0, p.flow.period_s));
+  ASSERT_FALSE(r.plan.warnings.empty());
+  EXPECT_NE(r.plan.warnings.back().find("ran again on the uniform grid"), std::string::npos)
+      << r.plan.warnings.back();
+  expect_conserved(network, r, "tapered tree after the fallback");
+}
+
 TEST_F(SolverMassBalance, IdentityHoldsInEveryPeriodNotOnlyWhenPeriodic) {
   // Two periods from rest, far from periodic: the stored volume is large, and inflow − outflow still
   // equals it to round-off.
@@ -139,6 +158,7 @@ TEST_F(SolverMassBalance, OversizedRunsAreRefusedBeforeAllocating) {
   SolverParameters p = parameters(WallLaw::kOlufsen, OutletKind::kRcr);
   const Network network = single_vessel(10.0, 0.3, 0.2);
   const InflowWaveform inflow = pulsatile_inflow(3.0, p.flow.period_s);
+  p.numerics.grid = GridSpacing::kPointsPerCm;
   p.numerics.points_per_cm = 1e9;
   try {
     plan_simulation(network, p, inflow, {});

@@ -139,6 +139,7 @@ TEST_F(SolverNetworks, StructuredTreeOutletMeanPressureAndFastEqualsNaive) {
   SolverParameters p;  // the paper's defaults: olufsen wall, Stokes profile, structured-tree outlets
   p.wall.p0_mmHg = 75.0;
   p.outlet.tree.r_min_cm = 0.02;
+  p.numerics.grid = GridSpacing::kPointsPerCm;
   p.numerics.points_per_cm = 5.0;
   const Network network = single_vessel(4.0, 0.2, 0.18);
   std::vector<double> t, q;

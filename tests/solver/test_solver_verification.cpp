@@ -66,6 +66,7 @@ TEST_F(SolverVerification, SteadyPoiseuillePressureDropInCompliantTube) {
   p.flow.gamma = 2.0;  // Poiseuille, K_R = 8πν
   p.outlet.kind = OutletKind::kResistance;
   p.outlet.resistance_dyn_s_per_cm5 = 10000.0;  // p ≈ 20000 dyn/cm², A up ~12%
+  p.numerics.grid = GridSpacing::kPointsPerCm;
   p.numerics.points_per_cm = 10.0;
   p.numerics.periodicity_tolerance = 1e-8;
   p.numerics.max_periods = 40;
@@ -125,6 +126,7 @@ TEST_F(SolverVerification, LinearWaveSpeedFromPulseArrival) {
     const double a0 = std::numbers::pi * r_cm * r_cm;
     p.outlet.kind = OutletKind::kResistance;
     p.outlet.resistance_dyn_s_per_cm5 = p.blood.density_g_per_cm3 * c0 / a0;
+    p.numerics.grid = GridSpacing::kPointsPerCm;
     p.numerics.points_per_cm = 20.0;
     SimulationOptions options;
     options.initial_state = InitialState::kRest;
@@ -166,6 +168,7 @@ TEST_F(SolverVerification, SecondOrderConvergenceOnSmoothProblem) {
   const Network network = single_vessel(10.0, 0.3, 0.2);
   auto run = [&](double points_per_cm, int n_steps) {
     SolverParameters pp = p;
+    pp.numerics.grid = GridSpacing::kPointsPerCm;
     pp.numerics.points_per_cm = points_per_cm;
     SimulationOptions options;
     options.initial_state = InitialState::kRest;
@@ -231,6 +234,10 @@ SolverParameters junction_parameters() {
   p.outlet.c_cm5_per_dyn = 2e-5;
   p.numerics.periodicity_tolerance = 1e-4;
   p.numerics.max_periods = 80;
+  // The junction tests below hold the end areas' first-order (O(Δx)) truncation to what it is at 10
+  // points per cm; on the default wavelength grid (Δx ≈ 1 cm here) it is 2e-3 of the pulse pressure.
+  p.numerics.grid = GridSpacing::kPointsPerCm;
+  p.numerics.points_per_cm = 10.0;
   return p;
 }
 
