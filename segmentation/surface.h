@@ -84,6 +84,15 @@ void write_stl(const std::filesystem::path& file, const TriangleMesh& mesh);
 // extension; written atomically. Any other extension is an Error.
 void write_surface(const std::filesystem::path& file, const TriangleMesh& mesh);
 
+// Refuses a surface that cannot be a vessel surface in mm: a vertex coordinate that is not finite or
+// lies beyond kMaxCoordinateMm of the scanner's origin, or a bounding box wider than kMaxExtentMm (a
+// file in µm or m read as mm, or a corrupt one). Every later step (repair, Delaunay) would otherwise
+// work on numbers it cannot represent or on a grid of the wrong scale. An Error naming `file` and the
+// vertex.
+inline constexpr double kMaxCoordinateMm = 1e5;  // 100 m
+inline constexpr double kMaxExtentMm = 1e4;      // 10 m: a whole body is 2 m
+void require_vessel_scale(const TriangleMesh& mesh, const std::filesystem::path& file);
+
 // Signed volume enclosed by a closed, consistently oriented mesh, mm³ (positive for outward normals):
 // V = Σ_t a·(b × c) / 6 over triangles (a, b, c) — the divergence theorem applied to the position field.
 double signed_volume_mm3(const TriangleMesh& mesh);

@@ -320,6 +320,7 @@ TriangleMesh import_surfaces(const std::vector<std::filesystem::path>& files, co
   for (const std::filesystem::path& file : files) {
     RawSurface raw = read_raw_surface(file);
     to_lps_mm(raw, file, options, out.notes);
+    require_vessel_scale(raw.mesh, file);
     out.n_parts += raw.n_parts;
     out.n_input_vertices += raw.mesh.vertices_mm.size();
     out.n_input_triangles += raw.mesh.triangles.size();

@@ -19,6 +19,7 @@
 #include <unordered_map>
 
 #include "pipeline/error.h"
+#include "pipeline/format.h"
 #include "pipeline/progress.h"
 
 namespace hepaflow {
@@ -36,12 +37,6 @@ using Vec3 = std::array<double, 3>;
 std::string format_point(const Vec3& p) {
   char text[96];
   std::snprintf(text, sizeof text, "(%.6g, %.6g, %.6g)", p[0], p[1], p[2]);
-  return text;
-}
-
-std::string format_number(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.4g", value);
   return text;
 }
 
@@ -688,6 +683,31 @@ TriangleMesh repair_surface(const TriangleMesh& soup, const ImportOptions& optio
                            " faces to orient the surface outward");
   }
   return result;
+}
+
+void require_vessel_scale(const TriangleMesh& mesh, const std::filesystem::path& file) {
+  if (mesh.vertices_mm.empty()) return;
+  Vec3 lo = mesh.vertices_mm.front(), hi = lo;
+  for (std::size_t v = 0; v < mesh.vertices_mm.size(); ++v) {
+    const Vec3& p = mesh.vertices_mm[v];
+    for (int a = 0; a < 3; ++a) {
+      if (!(std::abs(p[static_cast<std::size_t>(a)]) <= kMaxCoordinateMm)) {
+        throw Error(file, "vertex " + std::to_string(v),
+                    "lies at " + format_point(p) + " mm, beyond " + format_number(kMaxCoordinateMm) +
+                        " mm of the origin (or not a number): not a vessel surface in mm (wrong --units?)");
+      }
+      lo[static_cast<std::size_t>(a)] =
+          std::min(lo[static_cast<std::size_t>(a)], p[static_cast<std::size_t>(a)]);
+      hi[static_cast<std::size_t>(a)] =
+          std::max(hi[static_cast<std::size_t>(a)], p[static_cast<std::size_t>(a)]);
+    }
+  }
+  for (int a = 0; a < 3; ++a) {
+    const double extent = hi[static_cast<std::size_t>(a)] - lo[static_cast<std::size_t>(a)];
+    require(extent <= kMaxExtentMm, file, "surface",
+            "spans " + format_number(extent) + " mm along axis " + std::to_string(a) + ", more than " +
+                format_number(kMaxExtentMm) + " mm: not a vessel surface in mm (wrong --units?)");
+  }
 }
 
 }  // namespace hepaflow

@@ -8,6 +8,7 @@
 
 #include "pipeline/csv.h"
 #include "pipeline/error.h"
+#include "pipeline/format.h"
 #include "pipeline/options.h"
 #include "pipeline/progress.h"
 
@@ -90,6 +91,17 @@ void ImpedanceOptions::check() const {
   tree.check();
   require_option(harmonics >= 0, "harmonics", "must be >= 0, got " + std::to_string(harmonics));
   require_option(samples >= 2, "samples", "must be >= 2, got " + std::to_string(samples));
+  require_option(max_evaluations > 0.0, "max_evaluations", "must be positive");
+  // Frequencies asked for, times the segments each costs (the tree's size is known without building it).
+  const double n_distinct = static_cast<double>(structured_tree_size(tree).n_distinct);
+  const double frequencies =
+      static_cast<double>(harmonics) + 1.0 + (impulse_response.empty() ? 0.0 : samples / 2.0 + 1.0);
+  const double evaluations = frequencies * n_distinct;
+  require_option(evaluations <= max_evaluations, "harmonics",
+                 "asks for " + format_number(evaluations) + " tree-segment evaluations (" +
+                     format_number(frequencies) + " frequencies x " + format_number(n_distinct) +
+                     " distinct segments), more than {max_evaluations} = " + format_number(max_evaluations) +
+                     "; lower {harmonics} or {samples}, or raise the limit");
 }
 
 void run_impedance(const ImpedanceOptions& options) {

@@ -17,6 +17,9 @@ struct ImpedanceOptions {
   std::filesystem::path impulse_response;  // if set, the impulse response is written there (CSV)
   int samples = 1024;                      // samples per period of the impulse response
   std::filesystem::path output;            // the impedance CSV; standard output when empty
+  // The work a request may ask for, checked before any: tree-segment evaluations (frequencies times
+  // the tree's distinct segments). 1e8 is about a minute; a mistyped --harmonics 1e9 would be days.
+  double max_evaluations = 1e8;
 
   // The tree's own flags carry the parameter file's [outlet] keys, the others those of [blood] and
   // [flow], so that a value can be copied between the two.
@@ -33,6 +36,8 @@ struct ImpedanceOptions {
       "write the impulse response z(t) over one period to this CSV file");
     f("samples", samples, "samples per period of the impulse response");
     f("output", output, "write the impedance CSV to this file instead of standard output");
+    f("max_evaluations", max_evaluations,
+      "refuse a request of more tree-segment evaluations (frequencies x distinct segments) than this");
   }
 
   void check() const;  // throws hepaflow::Error on a bad value

@@ -8,6 +8,7 @@
 #include "pipeline/atomic_file.h"
 #include "pipeline/csv.h"
 #include "pipeline/error.h"
+#include "pipeline/format.h"
 #include "pipeline/progress.h"
 
 namespace hepaflow::solver {
@@ -15,13 +16,6 @@ namespace {
 
 // A gap this large between the last sample and T is reported (the wrap is then more than a step).
 constexpr double kLongWrapFraction = 0.1;
-
-std::string format_number(double value) {
-  std::ostringstream text;
-  text.precision(4);
-  text << value;
-  return text.str();
-}
 
 }  // namespace
 

@@ -1,5 +1,6 @@
 // The stage from files: an STL surface in, a VTP of centerlines out that VMTK and 3D Slicer read.
 #include <gtest/gtest.h>
+#include <unistd.h>
 #include <vtkCellData.h>
 #include <vtkDataArray.h>
 #include <vtkPointData.h>
@@ -7,8 +8,10 @@
 
 #include <cmath>
 #include <filesystem>
+#include <string>
 
 #include "centerlines/centerlines.h"
+#include "pipeline/error.h"
 #include "pipeline/progress.h"
 #include "pipeline/vtk_files.h"
 #include "test_meshes.h"
@@ -54,6 +57,37 @@ TEST(CenterlinesFile, StlToVtpWithRadiiAndManifest) {
     EXPECT_LT(std::hypot(x[1] - 5.0, x[2] + 3.0), 0.05 * 1.5) << "point " << p;
   }
   EXPECT_TRUE(std::filesystem::exists(folder / "manifest.json"));
+  std::filesystem::remove_all(folder);
+}
+
+TEST(CenterlinesFile, ASurfaceOfTheWrongScaleIsRefusedBeforeAnyWork) {
+  // The tube scaled by 1e30 (coordinates a float barely holds: it crashed the Delaunay step) and by
+  // 1e6 (a file in nm read as mm: 18 GB and still running after 2 minutes). Both are refused when
+  // read, naming the file and the vertex or the extent; the same tube in metres read with --units m
+  // would be fine.
+  Progress::set_quiet(true);
+  const std::filesystem::path folder = std::filesystem::temp_directory_path() /
+                                       ("hepaflow_test_centerlines_scale_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(folder);
+  std::filesystem::create_directories(folder);
+  test::TubeSpec spec;
+  spec.axis = [](double t) { return test::Vec3{20.0 * t, 5.0, -3.0}; };
+  spec.radius = [](double) { return 1.5; };
+  const TriangleMesh tube = test::make_tube(spec);
+  for (const double scale : {1e30, 1e6}) {
+    TriangleMesh scaled = tube;
+    for (auto& v : scaled.vertices_mm)
+      for (double& x : v) x *= scale;
+    const std::filesystem::path file = folder / "scaled.stl";
+    write_stl(file, scaled);
+    try {
+      run_centerlines(file, folder / "scaled.vtp", CenterlineOptions{}, ImportOptions{});
+      ADD_FAILURE() << "a tube scaled by " << scale << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.file(), file);
+      EXPECT_NE(e.problem().find("not a vessel surface in mm"), std::string::npos) << e.what();
+    }
+  }
   std::filesystem::remove_all(folder);
 }
 
