@@ -1,6 +1,7 @@
 #include "pipeline/csv.h"
 
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <sstream>
 
@@ -21,6 +22,20 @@ std::vector<std::string> split_fields(const std::string& line) {
   }
   if (!line.empty() && line.back() == ',') fields.emplace_back();
   return fields;
+}
+
+// A finite number. strtod also reads "nan", "inf" and "infinity" in any case; no table of hepaflow
+// (inflows, terminals, tissue points, results) has a meaning for them, and a NaN passed on silently
+// poisons every sum it enters, so they are refused here, once, for every reader.
+double parse_number(const std::string& field, const std::filesystem::path& file, const std::string& item) {
+  char* end = nullptr;
+  errno = 0;
+  const double value = std::strtod(field.c_str(), &end);
+  if (field.empty() || *end != '\0' || errno == ERANGE)
+    throw Error(file, item, "not a number: '" + field + "'");
+  if (!std::isfinite(value))
+    throw Error(file, item, "'" + field + "' is not finite (a finite number is needed)");
+  return value;
 }
 
 }  // namespace
@@ -64,13 +79,7 @@ CsvTable read_csv(const std::filesystem::path& file) {
     std::vector<double> row;
     row.reserve(fields.size());
     for (std::size_t i = 0; i < fields.size(); ++i) {
-      char* end = nullptr;
-      errno = 0;
-      const double value = std::strtod(fields[i].c_str(), &end);
-      if (fields[i].empty() || *end != '\0' || errno == ERANGE) {
-        throw Error(file, item + ", column " + table.header[i], "not a number: '" + fields[i] + "'");
-      }
-      row.push_back(value);
+      row.push_back(parse_number(fields[i], file, item + ", column " + table.header[i]));
     }
     table.rows.push_back(std::move(row));
   }

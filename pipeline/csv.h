@@ -19,7 +19,8 @@ struct CsvTable {
 };
 
 // Reads a comma-separated table; lines starting with '#' are comments (units, provenance).
-// Every row must have as many numeric fields as the header. An empty table is an Error.
+// Every row must have as many numeric fields as the header, each a finite number ("nan" and "inf" are
+// Errors naming the line and column). An empty table is an Error.
 CsvTable read_csv(const std::filesystem::path& file);
 
 // Writes `table` atomically, with optional '#' comment lines first (units, what made the file).

@@ -64,7 +64,8 @@ TEST(TissueIo, BadTissueFilesAreErrorsNamingTheFile) {
   EXPECT_NE(
       test::error_of([&] { read_tissue_points(dir.path() / "garbage.ply"); }).find("not a readable PLY"),
       std::string::npos);
-  EXPECT_NE(test::error_of([&] { read_tissue_points(dir.path() / "nan.csv"); }).find("point 1"),
+  // A NaN coordinate: read_csv refuses the cell, naming its line and column.
+  EXPECT_NE(test::error_of([&] { read_tissue_points(dir.path() / "nan.csv"); }).find("line 3, column y"),
             std::string::npos);
   EXPECT_NE(
       test::error_of([&] { read_tissue_points(dir.path() / "tissue.xyz"); }).find("unknown tissue format"),

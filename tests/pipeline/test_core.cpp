@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <string>
 
 #include "pipeline/atomic_file.h"
 #include "pipeline/csv.h"
@@ -81,6 +82,23 @@ TEST(Csv, RoundTripAndErrorsNameTheLine) {
   }
   write_text_atomically(file, "t_s,q\n");
   EXPECT_THROW(read_csv(file), Error);
+}
+
+// strtod reads "nan", "inf", "-Infinity" in any case as numbers; a table cell must be finite.
+TEST(Csv, NonFiniteCellsAreRefusedNamingLineAndColumn) {
+  TempDir dir;
+  const auto file = dir.path() / "inflow.csv";
+  for (const std::string cell : {"nan", "NaN", "inf", "-inf", "-Infinity", "+INF", "nan(0x1)"}) {
+    write_text_atomically(file, "# t in s\nt_s,q_ml_per_s\n0,1\n0.5," + cell + "\n");
+    try {
+      read_csv(file);
+      ADD_FAILURE() << "'" << cell << "' accepted as a number";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.file(), file);
+      EXPECT_EQ(e.item(), "line 4, column q_ml_per_s") << e.what();
+      EXPECT_NE(e.problem().find("'" + cell + "' is not finite"), std::string::npos) << e.what();
+    }
+  }
 }
 
 enum class Law { kLinear, kExponential };

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <sstream>
 #include <string>
 
 #include "pipeline/error.h"
@@ -763,6 +764,64 @@ TEST(ImportErrors, BadFilesNameTheFileAndTheProblem) {
          "<ImageData WholeExtent=\"0 1 0 1 0 1\" Origin=\"0 0 0\" Spacing=\"1 1 1\">\n"
          "<Piece Extent=\"0 1 0 1 0 1\"></Piece>\n</ImageData>\n</VTKFile>\n";
   expect_error(dir / "image.vtp", "not a readable VTK XML polydata file");
+}
+
+// A PLY whose header declares more vertices or faces than its body holds: assimp would read it with
+// copies standing in for the missing ones. ASCII and binary, vertices and faces, are each refused
+// with both counts.
+TEST(ImportErrors, PlyHoldingFewerElementsThanDeclaredIsRefused) {
+  TempDir dir;
+  const TriangleMesh cube = box({0, 0, 0}, {10, 10, 10});  // 8 vertices, 12 triangles
+  const auto expect_refused = [](const std::filesystem::path& file, const std::string& problem) {
+    try {
+      import_surface(file, ImportOptions{});
+      ADD_FAILURE() << file << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.file(), file) << e.what();
+      EXPECT_NE(e.problem().find(problem), std::string::npos) << e.what();
+    }
+  };
+  const auto header = [&](const std::string& format, std::size_t n_vertices, std::size_t n_faces) {
+    return "ply\nformat " + format + " 1.0\nelement vertex " + std::to_string(n_vertices) +
+           "\nproperty float x\nproperty float y\nproperty float z\nelement face " + std::to_string(n_faces) +
+           "\nproperty list uchar int vertex_indices\nend_header\n";
+  };
+  std::ostringstream ascii_vertices, ascii_faces;
+  for (const Vec3& p : cube.vertices_mm) ascii_vertices << p[0] << " " << p[1] << " " << p[2] << "\n";
+  for (const auto& t : cube.triangles) ascii_faces << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
+  std::ofstream(dir / "more_vertices.ply")
+      << header("ascii", 20, 12) << ascii_vertices.str() << ascii_faces.str();
+  // 20 vertices take the 8 vertex lines and 3 of the face lines' values: the faces then run out, and
+  // the line count shows that the vertex count is the wrong one.
+  expect_refused(dir / "more_vertices.ply",
+                 "the header declares 12 face elements, the file holds 3; the body has 20 lines for the 32 "
+                 "elements the header declares");
+  std::ofstream(dir / "more_faces.ply")
+      << header("ascii", 8, 30) << ascii_vertices.str() << ascii_faces.str();
+  expect_refused(dir / "more_faces.ply", "the header declares 30 face elements, the file holds 12");
+
+  const auto write_binary = [&](const std::filesystem::path& file, std::size_t n_vertices,
+                                std::size_t n_faces, std::size_t n_faces_written) {
+    std::ofstream out(file, std::ios::binary);
+    out << header("binary_little_endian", n_vertices, n_faces);
+    for (const Vec3& p : cube.vertices_mm) {
+      for (double x : p) put(out, static_cast<float>(x));
+    }
+    for (std::size_t f = 0; f < n_faces_written; ++f) {
+      put(out, std::uint8_t{3});
+      for (int v : cube.triangles[f]) put(out, static_cast<std::int32_t>(v));
+    }
+  };
+  // 1000 declared vertices, 8 written: 8 vertices and 12 faces (8 × 12 + 12 × 13 bytes) are 21 vertices'
+  // bytes.
+  write_binary(dir / "binary_more_vertices.ply", 1000, 12, 12);
+  expect_refused(dir / "binary_more_vertices.ply",
+                 "the header declares 1000 vertex elements, the file holds 21");
+  write_binary(dir / "binary_cut_faces.ply", 8, 12, 5);
+  expect_refused(dir / "binary_cut_faces.ply", "the header declares 12 face elements, the file holds 5");
+  // The same file whole is read.
+  write_binary(dir / "binary_whole.ply", 8, 12, 12);
+  EXPECT_EQ(import_surface(dir / "binary_whole.ply", ImportOptions{}).triangles.size(), 12u);
 }
 
 TEST(ImportWrite, StlAndVtpRoundTrip) {

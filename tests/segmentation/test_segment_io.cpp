@@ -12,12 +12,15 @@
 #include <itkNiftiImageIO.h>
 #include <itkNrrdImageIO.h>
 #include <itkVector.h>
+#include <zlib.h>
 
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -367,6 +370,155 @@ TEST(SegmentIo, BadFilesGiveClearErrors) {
   write_volume(folder / "float.nrrd", ct);
   expect_error_containing([&] { read_label_map(folder / "float.nrrd"); }, "not an integer label");
   fs::remove_all(folder);
+}
+
+// --- corrupt files that ITK reads without complaint ------------------------------------------------
+// Each class of corruption below was read as a plausible volume before; now each is an Error that
+// names the problem. The files are written by hand so that each carries exactly one fault.
+
+// 4×3×2 float voxels, value = linear index.
+constexpr std::size_t kSmallVoxels = 4 * 3 * 2;
+std::string small_float_bytes(std::size_t n_voxels = kSmallVoxels) {
+  std::vector<float> values(n_voxels);
+  for (std::size_t idx = 0; idx < n_voxels; ++idx) values[idx] = static_cast<float>(idx);
+  return std::string(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(float));
+}
+
+// A MetaImage of the small grid with `fields` (spacing, transform...) before the data.
+void write_mha(const fs::path& file, const std::string& fields, const std::string& data) {
+  std::ofstream(file, std::ios::binary) << "ObjectType = Image\nNDims = 3\nBinaryData = True\n"
+                                           "BinaryDataByteOrderMSB = False\nDimSize = 4 3 2\n"
+                                        << fields << "ElementType = MET_FLOAT\nElementDataFile = LOCAL\n"
+                                        << data;
+}
+
+// A NRRD of the small grid in LPS with `fields` (space directions...) before the data.
+void write_nrrd(const fs::path& file, const std::string& fields, const std::string& data) {
+  std::ofstream(file, std::ios::binary)
+      << "NRRD0004\ntype: float\ndimension: 3\nspace: left-posterior-superior\n"
+         "sizes: 4 3 2\nendian: little\nencoding: raw\n"
+      << fields << "\n"
+      << data;
+}
+
+// A NIfTI-1 of the small grid (identity sform, 1 mm), then `edit` applied to its header bytes.
+void write_small_nifti(const fs::path& file, const std::function<void(std::vector<char>&)>& edit = {},
+                       std::size_t n_voxels_written = kSmallVoxels) {
+  const double sform[3][4] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}};
+  std::vector<float> voxels(n_voxels_written);
+  for (std::size_t idx = 0; idx < n_voxels_written; ++idx) voxels[idx] = static_cast<float>(idx);
+  write_nifti_by_hand(file, {4, 3, 2}, sform, {1.0, 1.0, 1.0}, voxels);
+  if (!edit) return;
+  std::ifstream in(file, std::ios::binary);
+  std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  edit(bytes);
+  std::ofstream(file, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+void put_f32_at(std::vector<char>& bytes, std::size_t offset, float value) {
+  std::memcpy(&bytes[offset], &value, sizeof value);
+}
+
+void gzip_file(const fs::path& from, const fs::path& to) {
+  std::ifstream in(from, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  gzFile out = gzopen(to.c_str(), "wb");
+  ASSERT_NE(out, nullptr);
+  gzwrite(out, bytes.data(), static_cast<unsigned>(bytes.size()));
+  gzclose(out);
+}
+
+TEST(SegmentIoCorrupt, VoxelDataShorterThanTheHeaderSaysIsRefused) {
+  const fs::path folder = scratch("short_data");
+  // 10 of the 24 float voxels missing: 56 of 96 bytes, in every format and layout.
+  const std::string expected = "truncated: expected 96 bytes of voxel data, ";
+  const std::string short_data = small_float_bytes(kSmallVoxels - 10);
+  write_mha(folder / "short.mha", "", short_data);
+  expect_error_containing([&] { read_volume(folder / "short.mha"); }, expected + "the file holds 56");
+  std::ofstream(folder / "short.mhd") << "ObjectType = Image\nNDims = 3\nDimSize = 4 3 2\n"
+                                         "ElementType = MET_FLOAT\nElementDataFile = short.raw\n";
+  std::ofstream(folder / "short.raw", std::ios::binary) << short_data;
+  expect_error_containing([&] { read_volume(folder / "short.mhd"); }, expected + "short.raw holds 56");
+  write_small_nifti(folder / "short.nii", {}, kSmallVoxels - 10);
+  expect_error_containing([&] { read_volume(folder / "short.nii"); }, expected + "the file holds 56");
+  // A whole gzip stream of a short NIfTI: the compression is intact, the content is not.
+  gzip_file(folder / "short.nii", folder / "short.nii.gz");
+  expect_error_containing([&] { read_volume(folder / "short.nii.gz"); },
+                          expected + "the decompressed stream holds 56");
+  // An Analyze-style pair: the header, and voxels in the .img beside it.
+  write_small_nifti(folder / "pair.nii", [](std::vector<char>& bytes) {
+    std::memcpy(&bytes[344], "ni1\0", 4);
+    const float vox_offset = 0.0F;
+    std::memcpy(&bytes[108], &vox_offset, 4);
+  });
+  {
+    std::ifstream in(folder / "pair.nii", std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::ofstream(folder / "pair.hdr", std::ios::binary) << bytes.substr(0, 348);
+    std::ofstream(folder / "pair.img", std::ios::binary) << bytes.substr(352, 56);
+  }
+  expect_error_containing([&] { read_volume(folder / "pair.hdr"); }, expected + "pair.img holds 56");
+  // teem refuses short raw NRRD data itself; its reason is kept, on one line.
+  write_nrrd(folder / "short.nrrd", "", short_data);
+  expect_error_containing([&] { read_volume(folder / "short.nrrd"); },
+                          "fread got only 14 4-sized things, not 24");
+}
+
+TEST(SegmentIoCorrupt, NiftiWithABrokenMagicIsRefused) {
+  const fs::path folder = scratch("magic");
+  // NIfTI's reader takes a .nii without its "n+1" magic for an Analyze 7.5 file (no orientation).
+  write_small_nifti(folder / "magic.nii",
+                    [](std::vector<char>& header) { std::memcpy(&header[344], "x+1\0", 4); });
+  expect_error_containing([&] { read_volume(folder / "magic.nii"); }, "magic 'x+1'");
+  write_small_nifti(folder / "blank.nii", [](std::vector<char>& header) { std::memset(&header[344], 0, 4); });
+  expect_error_containing([&] { read_volume(folder / "blank.nii"); }, "magic ''");
+}
+
+TEST(SegmentIoCorrupt, ZeroNegativeOrNanSpacingIsRefusedNamingTheAxis) {
+  const fs::path folder = scratch("spacing");
+  const std::string data = small_float_bytes();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  // pixdim[1..3] at bytes 80, 84, 88.
+  write_small_nifti(folder / "zero.nii", [](std::vector<char>& header) { put_f32_at(header, 84, 0.0F); });
+  expect_error_containing([&] { read_volume(folder / "zero.nii"); }, "pixdim[2] = 0");
+  write_small_nifti(folder / "nan.nii", [&](std::vector<char>& header) { put_f32_at(header, 88, nan); });
+  expect_error_containing([&] { read_volume(folder / "nan.nii"); }, "pixdim[3] = nan");
+  write_small_nifti(folder / "negative.nii",
+                    [](std::vector<char>& header) { put_f32_at(header, 80, -1.0F); });
+  expect_error_containing([&] { read_volume(folder / "negative.nii"); }, "pixdim[1] = -1");
+  write_mha(folder / "zero.mha", "ElementSpacing = 1 0 1\n", data);
+  expect_error_containing([&] { read_volume(folder / "zero.mha"); }, "spacing along axis 1 (j) is 0");
+  write_mha(folder / "nan.mha", "ElementSpacing = 1 1 nan\n", data);
+  expect_error_containing([&] { read_volume(folder / "nan.mha"); }, "spacing along axis 2 (k) is nan");
+  write_nrrd(folder / "zero.nrrd", "space directions: (0,0,0) (0,1,0) (0,0,1)\n", data);
+  expect_error_containing([&] { read_volume(folder / "zero.nrrd"); }, "axis 0 (i)");
+}
+
+TEST(SegmentIoCorrupt, NonOrthonormalDirectionsAreRefusedStatingTheDeviation) {
+  const fs::path folder = scratch("direction");
+  const std::string data = small_float_bytes();
+  // Axis j leans 0.5 towards axis i (a shear): ITK keeps it, and every voxel lands elsewhere.
+  write_mha(folder / "shear.mha", "TransformMatrix = 1 0 0 0.5 1 0 0 0 1\n", data);
+  expect_error_containing([&] { read_volume(folder / "shear.mha"); }, "not orthonormal");
+  write_nrrd(folder / "shear.nrrd", "space directions: (1,0,0) (0.5,1,0) (0,0,1)\n", data);
+  expect_error_containing([&] { read_volume(folder / "shear.nrrd"); }, "not orthonormal");
+  // cos 63.43° = 0.447 between the normalised axes i and j: the deviation from the identity is stated.
+  expect_error_containing([&] { read_volume(folder / "shear.nrrd"); }, "0.447");
+}
+
+TEST(SegmentIoCorrupt, NanOrInfiniteVoxelsAreRefusedWithTheirCount) {
+  const fs::path folder = scratch("nan_voxels");
+  std::vector<float> values(kSmallVoxels, 40.0F);
+  values[3] = std::numeric_limits<float>::quiet_NaN();
+  values[7] = std::numeric_limits<float>::quiet_NaN();
+  values[11] = std::numeric_limits<float>::infinity();
+  const std::string data(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(float));
+  write_mha(folder / "nan.mha", "", data);
+  expect_error_containing([&] { read_volume(folder / "nan.mha"); }, "3 voxels are NaN or infinite");
+  expect_error_containing([&] { read_label_map(folder / "nan.mha"); }, "3 voxels are NaN or infinite");
+  write_nrrd(folder / "nan.nrrd", "", data);
+  expect_error_containing([&] { read_volume(folder / "nan.nrrd"); }, "first: voxel 3");
 }
 
 }  // namespace
