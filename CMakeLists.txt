@@ -43,6 +43,7 @@ find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(assimp 5.2 REQUIRED)
 find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search)
 find_package(yaml-cpp REQUIRED)  # openBF's YAML networks (interop/format_openbf.cpp); target yaml-cpp
+find_package(TBB REQUIRED)  # libtbb-dev: oneTBB's flow graph runs `hepaflow run -j N`'s independent tasks at once
 find_package(OpenMP REQUIRED)  # GCC's libgomp: threads over the solver's structured-tree outlets
 find_package(NLopt 2.7 REQUIRED)  # libnlopt-cxx-dev: derivative-free optimiser of `calibrate` (NLopt::nlopt)
 find_package(Boost 1.74 REQUIRED)  # libboost-dev: Boost.Random's Sobol sequence for `sensitivity`

@@ -23,6 +23,10 @@ void setup_run_command(CLI::App& app) {
   app.add_option("--only", *only, "run only this stage's tasks, forced (" + stages + ")")
       ->excludes(from_option);
   app.add_flag("--dry-run", options->policy.dry_run, "validate the case and print the plan; run nothing");
+  app.add_option("-j,--jobs", options->policy.jobs,
+                 "run up to this many independent tasks at once (networks, scenarios; 1: in order)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   app.callback([options, workspace, from, only] {
     if (!workspace->empty()) options->workspace = *workspace;
     if (!from->empty()) options->policy.from_stage = stage_named(*from, "--from");

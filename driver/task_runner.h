@@ -1,6 +1,8 @@
 // The driver's scheduler: runs a list of stage tasks in order over a workspace, rerunning a task only
 // when its inputs or options changed since the manifest recorded it (judged by SHA-256 and resolved
-// options, never by "the output exists"), or when the user forces it (--from, --only).
+// options, never by "the output exists"), or when the user forces it (--from, --only). With jobs > 1
+// independent tasks run at once (oneTBB's flow graph over the tasks' file dependencies: a task waits
+// for every earlier task that writes one of its inputs, or a file inside an input folder).
 #pragma once
 
 #include <filesystem>
@@ -37,12 +39,19 @@ struct RunPolicy {
   std::optional<Stage> from_stage;  // this stage and every later one run regardless
   std::optional<Stage> only_stage;  // run this stage's tasks (forced) and no others
   bool dry_run = false;             // decide and report, run nothing
+  int jobs = 1;                     // tasks run at once (1: one after the other, in order)
 };
 
 // Runs `tasks` (already in dependency order) and records each run in the manifest at `manifest_file`
 // (saved after every task, so an interrupted run keeps what finished). Paths in the manifest are
-// relative to the manifest's folder. Returns what happened to each task; prints one line per task.
+// relative to the manifest's folder. Returns what happened to each task, in the tasks' order; prints
+// one line per task. With jobs > 1 the first error stops new tasks from starting, the running ones
+// finish (and are recorded), and that error is thrown.
 std::vector<TaskOutcome> run_tasks(const std::vector<StageTask>& tasks, const RunPolicy& policy,
                                    const std::filesystem::path& manifest_file);
+
+// For each task, the earlier tasks it must wait for: those that write one of its inputs or a file
+// inside one of its input folders.
+std::vector<std::vector<std::size_t>> task_dependencies(const std::vector<StageTask>& tasks);
 
 }  // namespace hepaflow

@@ -11,6 +11,7 @@ namespace hepaflow {
 namespace {
 
 std::atomic<bool> g_quiet{false};
+std::atomic<bool> g_plain{false};
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -21,12 +22,14 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 Progress::Progress(std::string label, std::size_t n_steps)
     : label_(std::move(label)),
       n_steps_(std::max<std::size_t>(n_steps, 1)),
-      terminal_(::isatty(STDERR_FILENO) != 0),
+      terminal_(!g_plain && ::isatty(STDERR_FILENO) != 0),
       start_(std::chrono::steady_clock::now()) {}
 
 Progress::~Progress() { finish(); }
 
 void Progress::set_quiet(bool quiet) { g_quiet = quiet; }
+
+void Progress::set_plain(bool plain) { g_plain = plain; }
 
 void Progress::note(const std::string& line) {
   if (g_quiet) return;

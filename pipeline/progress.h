@@ -22,6 +22,9 @@ class Progress {
 
   // Disables all progress output of this process (for tests and --quiet).
   static void set_quiet(bool quiet);
+  // Plain lines instead of a bar redrawn in place, also on a terminal: for several stages running at
+  // once (`hepaflow run -j N`), whose bars would overwrite each other.
+  static void set_plain(bool plain);
   // One line of a stage's report or a warning on stderr (a line of its own, also when quiet is off
   // and a bar is being drawn); nothing when quiet.
   static void note(const std::string& line);

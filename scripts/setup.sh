@@ -19,7 +19,7 @@ packages=(
   libeigen3-dev libcgal-dev libassimp-dev libopencv-dev libpcl-dev libinsighttoolkit5-dev
   libvtk9-dev libgdcm-tools libfftw3-dev nlohmann-json3-dev libtoml11-dev libcli11-dev libssl-dev
   libgtest-dev libgmock-dev libbenchmark-dev zlib1g-dev libyaml-cpp-dev
-  libnlopt-cxx-dev libboost-dev openmpi-bin libopenmpi-dev
+  libnlopt-cxx-dev libboost-dev openmpi-bin libopenmpi-dev libtbb-dev
   clang libclang-rt-14-dev clang-format cppcheck
 )
 missing=()

@@ -141,5 +141,61 @@ TEST_F(TaskChain, ErrorsNameTheTaskThatFailed) {
   EXPECT_EQ(Manifest::load(dir_ / "manifest.json").find("graph"), nullptr);
 }
 
+// Dependencies come from files: a task waits for the earlier tasks that write one of its inputs or a
+// file inside an input folder, and for no others.
+TEST(TaskDependencies, FollowFilesAndFolders) {
+  auto task = [](std::vector<fs::path> inputs, std::vector<fs::path> outputs) {
+    StageTask t;
+    t.inputs = std::move(inputs);
+    t.outputs = std::move(outputs);
+    return t;
+  };
+  const fs::path w = "/w";
+  const std::vector<StageTask> tasks{
+      task({w / "ct.nii.gz"}, {w / "segment/pv.stl", w / "segment/ha.stl"}),  // 0
+      task({w / "segment/pv.stl"}, {w / "centerlines/pv.vtp"}),               // 1
+      task({w / "segment/ha.stl"}, {w / "centerlines/ha.vtp"}),               // 2
+      task({w / "centerlines/pv.vtp"}, {w / "networks/pv.json"}),             // 3
+      task({w / "networks"}, {w / "solve/x"}),                                // 4: reads the folder
+      task({w / "segmentation"}, {w / "other"}),  // 5: a folder whose name only starts like one
+  };
+  const std::vector<std::vector<std::size_t>> d = task_dependencies(tasks);
+  EXPECT_TRUE(d[0].empty());
+  EXPECT_EQ(d[1], std::vector<std::size_t>{0});
+  EXPECT_EQ(d[2], std::vector<std::size_t>{0});
+  EXPECT_EQ(d[3], std::vector<std::size_t>{1});
+  EXPECT_EQ(d[4], std::vector<std::size_t>{3});
+  EXPECT_TRUE(d[5].empty());
+}
+
+// With jobs > 1 the same chain gives the same outputs and manifest decisions; independent tasks of a
+// diamond all run, and a failure still names its task and leaves it unrecorded.
+TEST_F(TaskChain, ParallelRunsGiveTheSameResults) {
+  RunPolicy parallel;
+  parallel.jobs = 2;
+  const std::vector<TaskOutcome> first = run(parallel);
+  ASSERT_EQ(first.size(), 3u);
+  for (const TaskOutcome& o : first) EXPECT_EQ(o.decision, RunDecision::kRun) << o.key;
+  EXPECT_EQ(read_text_file(dir_ / "c.txt"), "ct+1+1+1");
+  for (const TaskOutcome& o : run(parallel)) EXPECT_EQ(o.decision, RunDecision::kUpToDate) << o.key;
+  option_["graph"] = 2;
+  const std::vector<TaskOutcome> again = run(parallel);
+  EXPECT_EQ(again[0].decision, RunDecision::kUpToDate);
+  EXPECT_EQ(again[1].decision, RunDecision::kRun);
+  EXPECT_EQ(again[2].decision, RunDecision::kRun);
+  EXPECT_EQ(read_text_file(dir_ / "c.txt"), "ct+1+2+1");
+
+  option_["graph"] = 3;
+  std::vector<StageTask> chain = tasks();
+  chain[1].run = [] { throw Error("net.json", "vessel 3", "negative radius"); };
+  try {
+    run_tasks(chain, parallel, dir_ / "manifest.json");
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()), "task graph: net.json: vessel 3: negative radius");
+  }
+  EXPECT_EQ(Manifest::load(dir_ / "manifest.json").find("graph")->options["value"], 2);
+}
+
 }  // namespace
 }  // namespace hepaflow
