@@ -267,6 +267,14 @@ std::size_t end_with_a_trunk(const std::vector<Candidate>& ends, const VoronoiGr
     }
     return e;
   }
+  // No candidate has a trunk: the widest end is a guess (an atlas trunk that ends in the stubs of
+  // its tributaries, a bulge where overlapping parts meet), and a tree grown from a wrong inlet is
+  // wrong everywhere; the user is told so.
+  warn(result,
+       "no end of this closed surface has a trunk that the lines to the other ends share; the inlet "
+       "is the widest end, at " +
+           point_text(ends[widest].position_mm) +
+           ", which may not be the tree's inlet: give --inlet (or clip the structure to its organ)");
   return widest;
 }
 

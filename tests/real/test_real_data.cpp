@@ -269,6 +269,13 @@ TEST_F(RealData, AtlasPartsAreUnitedNotStitchedInsideOut) {
   std::printf("measured: atlas union: %zu centerlines, %zu vessels\n", lines.centerlines.size(),
               graph.network.vessels.size());
   EXPECT_GT(graph.network.vessels.size(), 3U);
+  // The atlas' trunk ends in the stubs of the splenic and mesenteric veins, narrower than the wide
+  // ends where the parts meet, and no end has a trunk the lines share: the automatic inlet is a guess,
+  // and the user is told to give --inlet rather than handed a tree grown from a hub.
+  const bool warned = std::any_of(lines.warnings.begin(), lines.warnings.end(), [](const std::string& w) {
+    return w.find("give --inlet") != std::string::npos;
+  });
+  EXPECT_TRUE(warned);
   fs::remove_all(out);
 }
 
