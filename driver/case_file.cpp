@@ -215,13 +215,17 @@ CaseFile read_case_file(const std::filesystem::path& file) {
             network_set.count(key) > 0, file, key_item,
             "unknown key (expected name, height_cm, weight_kg or a network: " + list_of(network_set) + ")");
         require(value.is_table(), file, key_item, "must be a table {params = ..., inflow = ...}");
-        require_known_keys(value.as_table(), {"params", "inflow", "period_s"}, file, key_item);
+        require_known_keys(value.as_table(), {"params", "inflow", "period_s", "targets"}, file, key_item);
         ScenarioNetwork sn;
         sn.params =
             existing_path(string_at(value.as_table(), "params", file, key_item), c, key_item + ".params");
         sn.inflow =
             existing_path(string_at(value.as_table(), "inflow", file, key_item), c, key_item + ".inflow");
         sn.period_s = optional_number(value.as_table(), "period_s", file, key_item);
+        if (value.as_table().count("targets") != 0) {
+          sn.targets =
+              existing_path(string_at(value.as_table(), "targets", file, key_item), c, key_item + ".targets");
+        }
         scenario.networks[key] = sn;
       }
       require(!scenario.networks.empty(), file, item, "names no network to solve");

@@ -33,6 +33,9 @@ struct ScenarioNetwork {
   std::filesystem::path params;    // solver parameter file (TOML)
   std::filesystem::path inflow;    // inflow waveform (CSV t_s,q_ml_per_s)
   std::optional<double> period_s;  // cardiac period overriding the parameter file's (the inflow's own)
+  // Targets and free parameters (docs/inference.md): when set, `run` calibrates params to them first
+  // and the scenario is solved with the calibrated file.
+  std::filesystem::path targets;
 };
 
 struct Scenario {

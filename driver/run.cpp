@@ -80,9 +80,18 @@ class Planner {
     return scaled;
   }
 
+  // A scenario network with targets is calibrated first, and solved with the calibrated parameters.
   void add_solve(const Scenario& scenario, const std::string& network, const ScenarioNetwork& inputs) {
-    StageTask task = solve_task(c_, network, scenario_network(scenario, network), inputs,
-                                ws_ / "solve" / scenario.name / network);
+    const fs::path network_file = scenario_network(scenario, network);
+    ScenarioNetwork solved = inputs;
+    if (!inputs.targets.empty()) {
+      const fs::path calibrated = ws_ / "calibrate" / scenario.name / network;
+      StageTask calibrate = calibrate_task(c_, network, network_file, inputs, calibrated);
+      calibrate.key = "calibrate/" + scenario.name + "/" + network;
+      tasks_.push_back(std::move(calibrate));
+      solved.params = calibrated / "params.toml";
+    }
+    StageTask task = solve_task(c_, network, network_file, solved, ws_ / "solve" / scenario.name / network);
     task.key = "solve/" + scenario.name + "/" + network;
     tasks_.push_back(std::move(task));
   }

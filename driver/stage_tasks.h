@@ -69,6 +69,12 @@ StageTask graph_task(const CaseFile& c, const std::string& network, const std::f
 StageTask scaled_network_task(const CaseFile& c, const Scenario& scenario, const std::string& network,
                               const std::filesystem::path& input, const std::filesystem::path& output);
 
+// calibrate: the scenario's parameter file fitted to its targets ([calibrate] options); writes
+// output/params.toml, which the scenario's solve then reads.
+StageTask calibrate_task(const CaseFile& c, const std::string& network,
+                         const std::filesystem::path& network_file, const ScenarioNetwork& inputs,
+                         const std::filesystem::path& output);
+
 StageTask solve_task(const CaseFile& c, const std::string& network, const std::filesystem::path& network_file,
                      const ScenarioNetwork& inputs, const std::filesystem::path& output);
 

@@ -11,6 +11,7 @@ const std::vector<PipelineStage>& pipeline_stages() {
       {Stage::kSegment, "segment", "CT or label map -> masks, surfaces, tissue points"},
       {Stage::kCenterlines, "centerlines", "surface -> Voronoi centerlines"},
       {Stage::kGraph, "graph", "centerlines -> directed vessel tree (and its scaled copies)"},
+      {Stage::kCalibrate, "calibrate", "fit the free parameters of a scenario's network to its targets"},
       {Stage::kSolve, "solve", "1D blood flow in each scenario's networks"},
       {Stage::kPerfuse, "perfuse", "terminal flows onto the tissue; KL comparisons"},
       {Stage::kReport, "report", "report.md with tables, plots and provenance"},

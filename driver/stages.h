@@ -10,7 +10,7 @@
 namespace hepaflow {
 
 // Declared in pipeline order, as the table lists them: `--from` compares stages by this order.
-enum class Stage { kSegment, kCenterlines, kGraph, kSolve, kPerfuse, kReport };
+enum class Stage { kSegment, kCenterlines, kGraph, kCalibrate, kSolve, kPerfuse, kReport };
 
 struct PipelineStage {
   Stage stage;

@@ -46,7 +46,7 @@ struct Fixture : ::testing::Test {
     fs::remove_all(dir);
     fs::create_directories(dir);
     params = solver::read_parameters("sample_data/params/healthy_hlhs/portal_vein.toml");
-    params.numerics.points_per_cm = 5.0;  // a coarse grid keeps each run short; the fit sees the same grid
+    // The default (wavelength) grid keeps each run short; the fit sees the same grid as the measurements.
   }
   void TearDown() override { fs::remove_all(dir); }
   fs::path dir;

@@ -4,6 +4,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 
 #include "driver/case_file.h"
@@ -126,6 +127,41 @@ TEST_F(CaseFileTest, BusyWorkspaceIsRefused) {
   ::close(fd);  // released: the run may go ahead
   EXPECT_NO_THROW(run_case(options));
   EXPECT_TRUE(fs::exists(workspace / "manifest.json"));
+}
+
+// A scenario network with targets is calibrated before it is solved: the plan has a calibrate task
+// whose params.toml the solve reads, and a run makes both ([calibrate] options apply).
+TEST_F(CaseFileTest, ScenarioWithTargetsIsCalibratedBeforeItIsSolved) {
+  const fs::path bench = fs::absolute("sample_data/benchmarks/olufsen_9_vessel");
+  write_text_atomically(
+      dir_ / "targets.toml",
+      "[[target]]\nvessel = 0\nlocation = \"prox\"\nquantity = \"p_mean_mmHg\"\nvalue = 80.0\n"
+      "sd = 1.0\n\n[[free]]\nkey = \"outlet.lrr\"\nmin = 20\nmax = 80\nscale = \"log\"\n");
+  const fs::path case_file = write_case(
+      "[input]\nnetworks = { pv = \"" + (bench / "network.json").string() +
+      "\" }\n[case]\nworkspace = \"ws\"\n[calibrate]\nmax_evaluations = 3\n[[scenario]]\nname = \"s\"\n"
+      "pv = { params = \"" +
+      (bench / "params.toml").string() + "\", inflow = \"" + (bench / "inflow.csv").string() +
+      "\", targets = \"targets.toml\" }\n");
+  const CaseFile c = read_case_file(case_file);
+  const std::vector<StageTask> tasks = plan_case(c);
+  const auto at = [&](const std::string& key) {
+    return std::find_if(tasks.begin(), tasks.end(), [&](const StageTask& t) { return t.key == key; });
+  };
+  const auto calibrate = at("calibrate/s/pv"), solve = at("solve/s/pv");
+  ASSERT_NE(calibrate, tasks.end());
+  ASSERT_NE(solve, tasks.end());
+  EXPECT_LT(calibrate - tasks.begin(), solve - tasks.begin());
+  const fs::path calibrated = c.workspace / "calibrate" / "s" / "pv" / "params.toml";
+  EXPECT_NE(std::find(solve->inputs.begin(), solve->inputs.end(), calibrated), solve->inputs.end());
+  EXPECT_EQ(calibrate->options.at("max_evaluations"), 3);
+
+  RunOptions options;
+  options.case_file = case_file;
+  options.policy.only_stage = Stage::kCalibrate;
+  run_case(options);
+  EXPECT_TRUE(fs::exists(calibrated));
+  EXPECT_FALSE(fs::exists(c.workspace / "solve" / "s" / "pv" / "summary.csv"));
 }
 
 TEST_F(CaseFileTest, ValidCaseReadsBack) {
