@@ -104,6 +104,10 @@ TEST_F(SolverMassBalance, TaperHeavyTreeWithEveryOutletKind) {
       p.outlet.c_cm5_per_dyn = 1e-6;
       p.outlet.tree.r_min_cm = 0.02;
       p.outlet.tree.lrr = 20.0;
+      // On the uniform grid: on the wavelength grid this tree blows up and is run again on the uniform
+      // one anyway (ARunThatBlowsUpOnTheWavelengthGridIsMadeAgainOnTheUniformGrid), which only doubles
+      // the cost of this test.
+      p.numerics.grid = GridSpacing::kPointsPerCm;
       const SimulationResult r = simulate(network, p, pulsatile_inflow(4.0, p.flow.period_s));
       expect_conserved(network, r,
                        std::string(law_name(law)) +
