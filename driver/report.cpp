@@ -133,18 +133,10 @@ void wss_table(std::ostream& out, const CaseFile& c, const ReportOptions& option
   out << "\n(— : the vessel does not exist in that network, or the scenario does not solve it.)\n";
 }
 
-void kl_table(std::ostream& out, const CaseFile& c) {
-  const fs::path file = c.workspace / "perfuse" / "kl.csv";
-  if (c.kl.empty()) return;
-  out << "\n## KL divergence of the tissue distributions\n\n";
-  if (!fs::exists(file)) {
-    out << "Not computed (no perfusion results).\n";
-    return;
-  }
-  out << "D_KL(A‖B) = Σ A log(A/B) in nats over shared histograms (binning and smoothing: see "
-         "`perfuse/kl.csv`). The paper prints Σ A log(B/A), the same magnitude with the opposite sign.\n\n"
-         "| A (reference) | B | quantity | D_KL |\n|---|---|---|---:|\n";
-  // kl.csv has text columns, so it is parsed here rather than with read_csv.
+// The rows of a CSV with text columns (read_csv takes numbers only): fields split at commas, comment
+// lines and the header left out.
+std::vector<std::vector<std::string>> text_rows(const fs::path& file) {
+  std::vector<std::vector<std::string>> rows;
   std::istringstream in(read_text_file(file));
   std::string line;
   bool header = true;
@@ -158,8 +150,60 @@ void kl_table(std::ostream& out, const CaseFile& c) {
     std::stringstream fields_in(line);
     std::string field;
     while (std::getline(fields_in, field, ',')) fields.push_back(field);
+    rows.push_back(std::move(fields));
+  }
+  return rows;
+}
+
+void kl_table(std::ostream& out, const CaseFile& c) {
+  const fs::path file = c.workspace / "perfuse" / "kl.csv";
+  if (c.kl.empty()) return;
+  out << "\n## KL divergence of the tissue distributions\n\n";
+  if (!fs::exists(file)) {
+    out << "Not computed (no perfusion results).\n";
+    return;
+  }
+  out << "D_KL(A‖B) = Σ A log(A/B) in nats over shared histograms (binning and smoothing: see "
+         "`perfuse/kl.csv`). The paper prints Σ A log(B/A), the same magnitude with the opposite sign.\n\n"
+         "| A (reference) | B | quantity | D_KL |\n|---|---|---|---:|\n";
+  for (const auto& fields : text_rows(file)) {
     if (fields.size() < 4) continue;
     out << "| " << fields[0] << " | " << fields[1] << " | " << fields[2] << " | " << fields[3] << " |\n";
+  }
+}
+
+// What each calibration reached: its targets before and after, the parameters that moved, and its
+// convergence plot.
+void calibration_tables(std::ostream& out, const CaseFile& c) {
+  bool any = false;
+  for (const Scenario& s : c.scenarios) {
+    for (const auto& [network, inputs] : s.networks) {
+      if (inputs.targets.empty()) continue;
+      const fs::path folder = c.workspace / "calibrate" / s.name / network;
+      if (!any) out << "\n## Calibration\n";
+      any = true;
+      out << "\n### " << s.name << " / " << network << " (targets `"
+          << relative_path(inputs.targets, c.base_dir) << "`)\n\n";
+      if (!fs::exists(folder / "residuals.csv") || !fs::exists(folder / "parameters.csv")) {
+        out << "Not calibrated yet.\n";
+        continue;
+      }
+      out << "| target | vessel | location | quantity | value | sd | start | fit | (fit − value)/sd "
+             "|\n|---:|---:|---|---|---:|---:|---:|---:|---:|\n";
+      for (const auto& f : text_rows(folder / "residuals.csv")) {
+        if (f.size() < 10) continue;
+        out << "| " << f[0] << " | " << f[1] << " | " << f[2] << " | " << f[3] << " | " << f[4] << " | "
+            << f[5] << " | " << f[6] << " | " << f[7] << " | " << f[9] << " |\n";
+      }
+      out << "\n| parameter | start | fit | range | scale | sd of ln |\n|---|---:|---:|---|---|---:|\n";
+      for (const auto& f : text_rows(folder / "parameters.csv")) {
+        if (f.size() < 7) continue;
+        out << "| " << f[0] << " | " << f[1] << " | " << f[2] << " | " << f[3] << " … " << f[4] << " | "
+            << f[5] << " | " << f[6] << " |\n";
+      }
+      const fs::path plot = folder / "convergence.png";
+      if (fs::exists(plot)) out << "\n![convergence](" << relative_path(plot, c.workspace) << ")\n";
+    }
   }
 }
 
@@ -238,6 +282,7 @@ void write_report(const CaseFile& c) {
     out << "\n## Wall shear stress\n";
     wss_table(out, c, options);
   }
+  calibration_tables(out, c);
   kl_table(out, c);
   pictures(out, c);
   provenance(out, c);

@@ -162,6 +162,14 @@ TEST_F(CaseFileTest, ScenarioWithTargetsIsCalibratedBeforeItIsSolved) {
   run_case(options);
   EXPECT_TRUE(fs::exists(calibrated));
   EXPECT_FALSE(fs::exists(c.workspace / "solve" / "s" / "pv" / "summary.csv"));
+  // The rest of the run solves with the calibrated file, and the report shows the fit.
+  options.policy.only_stage.reset();
+  run_case(options);
+  EXPECT_TRUE(fs::exists(c.workspace / "solve" / "s" / "pv" / "summary.csv"));
+  const std::string report = read_text_file(c.workspace / "report.md");
+  EXPECT_NE(report.find("## Calibration"), std::string::npos);
+  EXPECT_NE(report.find("| outlet.lrr |"), std::string::npos);
+  EXPECT_NE(report.find("p_mean_mmHg"), std::string::npos);
 }
 
 TEST_F(CaseFileTest, ValidCaseReadsBack) {
