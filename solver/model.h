@@ -22,6 +22,7 @@
 #include <memory>
 #include <vector>
 
+#include "pipeline/error.h"
 #include "solver/outlet_convolution.h"
 #include "solver/parameters.h"
 
@@ -65,6 +66,12 @@ enum class OutletEnd { kInlet, kOutlet };
 // Thrown inside a run when a point's characteristic speed exceeds Δx/Δt; simulate() catches it and
 // restarts with a Δt small enough for the speed met (solver/simulation.h), so it never leaves the
 // solver.
+// The run did not become periodic within numerics.max_periods: an input problem (an Error), but not
+// a blow-up, so simulate() does not run it again on the uniform grid.
+struct NotPeriodic : Error {
+  using Error::Error;
+};
+
 struct CflViolation {
   int vessel_id = 0;
   double t_s = 0.0;

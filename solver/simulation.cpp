@@ -742,13 +742,13 @@ class Run {
 
   [[noreturn]] void fail_not_periodic(int max_periods, double stored_fraction) const {
     const NumericsParameters& num = params_.numerics;
-    throw Error("", "numerics.max_periods",
-                "the run is not periodic after " + std::to_string(max_periods) +
-                    " periods (last change of the inlet pressure " +
-                    format("%.3g", result_.periodicity_error) + " of the pulse, tolerance " +
-                    format("%.3g", num.periodicity_tolerance) + "; volume stored " +
-                    format("%.3g", stored_fraction) + " of the inflow, tolerance " +
-                    format("%.3g", num.storage_tolerance) + ")");
+    throw NotPeriodic("", "numerics.max_periods",
+                      "the run is not periodic after " + std::to_string(max_periods) +
+                          " periods (last change of the inlet pressure " +
+                          format("%.3g", result_.periodicity_error) + " of the pulse, tolerance " +
+                          format("%.3g", num.periodicity_tolerance) + "; volume stored " +
+                          format("%.3g", stored_fraction) + " of the inflow, tolerance " +
+                          format("%.3g", num.storage_tolerance) + ")");
   }
 
   const Network& network_;
@@ -873,6 +873,8 @@ SimulationResult simulate(const Network& network_in, const SolverParameters& par
         attempt.n_steps_per_period =
             steps_after_cfl_violation(violation, plan.n_steps_per_period, restart < options.max_cfl_restarts);
       }
+    } catch (const NotPeriodic&) {
+      throw;  // a slow approach to periodicity is no blow-up: a finer grid would only take longer
     } catch (const Error& e) {
       // The wavelength grid is coarse in long vessels, and on some strongly tapered networks the
       // scheme blows up there (the flow turns supercritical at an end) where the uniform grid of
