@@ -14,6 +14,7 @@
 #include "centerlines/flat_caps.h"
 #include "centerlines/geometry.h"
 #include "centerlines/paths.h"
+#include "centerlines/trunk.h"
 #include "pipeline/csv.h"
 #include "pipeline/error.h"
 #include "pipeline/manifest.h"
@@ -242,7 +243,7 @@ double shared_trunk_mm(const std::vector<Candidate>& ends, const VoronoiGraph& g
 // end that is no inlet (a stub where overlapping parts meet, a confluence's bulge). Then the widest of
 // the ends at least half as wide that has one.
 std::size_t end_with_a_trunk(const std::vector<Candidate>& ends, const VoronoiGraph& graph,
-                             std::size_t widest, CenterlineResult& result) {
+                             std::size_t widest, std::vector<std::string>& doubts) {
   constexpr double kWidthFraction = 0.5;
   constexpr std::size_t kMostCandidates = 4;  // each costs a minimal-path tree over the skeleton
   std::vector<std::size_t> order(ends.size());
@@ -263,18 +264,18 @@ std::size_t end_with_a_trunk(const std::vector<Candidate>& ends, const VoronoiGr
       const std::string text = "the widest end, at " + point_text(ends[widest].position_mm) +
                                ", has no trunk shared by the lines; the inlet is the end at " +
                                point_text(ends[e].position_mm) + " (give --inlet to choose)";
-      warn(result, text);
+      doubts.push_back(text);
     }
     return e;
   }
   // No candidate has a trunk: the widest end is a guess (an atlas trunk that ends in the stubs of
   // its tributaries, a bulge where overlapping parts meet), and a tree grown from a wrong inlet is
   // wrong everywhere; the user is told so.
-  warn(result,
-       "no end of this closed surface has a trunk that the lines to the other ends share; the inlet "
-       "is the widest end, at " +
-           point_text(ends[widest].position_mm) +
-           ", which may not be the tree's inlet: give --inlet (or clip the structure to its organ)");
+  doubts.push_back(
+      "no end of this closed surface has a trunk that the lines to the other ends share; the "
+      "inlet is the widest end, at " +
+      point_text(ends[widest].position_mm) +
+      ", which may not be the tree's inlet: give --inlet (or clip the structure to its organ)");
   return widest;
 }
 
@@ -283,6 +284,11 @@ struct EndChoice {
   std::vector<End> outlets;
   std::vector<std::string> names;
   PathTree from_inlet;  // minimal paths from the inlet's vertex
+  // The inlet's own end taken as an outlet, should the inlet move to the trunk (move_inlet_to_trunk).
+  End inlet_end_as_outlet;
+  std::string inlet_end_name;
+  // Why the automatic inlet may be wrong, warned unless the inlet moves to the trunk.
+  std::vector<std::string> inlet_doubts;
 };
 
 // The index of the end that `better(candidate, best so far)` prefers, the first of equals.
@@ -298,12 +304,12 @@ std::size_t best_end(const std::vector<Candidate>& ends, Better better) {
 // The widest opening (the trunk where a clipped tree enters its organ), or on a closed surface the
 // widest end that has a trunk (end_with_a_trunk).
 std::size_t widest_inlet(const std::vector<Candidate>& ends, const CappedSurface& capped,
-                         const VoronoiGraph& graph, CenterlineResult& result) {
+                         const VoronoiGraph& graph, std::vector<std::string>& doubts) {
   const std::size_t widest = best_end(ends, [](const Candidate& c, const Candidate& best) {
     const bool opening = !c.end.is_tip, best_opening = !best.end.is_tip;
     return opening != best_opening ? opening : c.radius_mm > best.radius_mm;
   });
-  return capped.ends.empty() ? end_with_a_trunk(ends, graph, widest, result) : widest;
+  return capped.ends.empty() ? end_with_a_trunk(ends, graph, widest, doubts) : widest;
 }
 
 // The end nearest the --inlet seed, with a warning when even that one is far from it.
@@ -324,8 +330,8 @@ std::size_t inlet_nearest_seed(const std::vector<Candidate>& ends, const Point3&
 
 std::size_t choose_inlet(const std::vector<Candidate>& ends, const CappedSurface& capped,
                          const VoronoiGraph& graph, const CenterlineOptions& options,
-                         CenterlineResult& result) {
-  if (options.inlet.empty()) return widest_inlet(ends, capped, graph, result);
+                         std::vector<std::string>& doubts, CenterlineResult& result) {
+  if (options.inlet.empty()) return widest_inlet(ends, capped, graph, doubts);
   return inlet_nearest_seed(ends, Point3{options.inlet[0], options.inlet[1], options.inlet[2]}, result);
 }
 
@@ -433,10 +439,12 @@ EndChoice choose_ends(const CappedSurface& capped, const VoronoiGraph& graph,
                                                           : open_surface_ends(capped, graph, options);
   result.n_closed_ends = static_cast<std::size_t>(
       std::count_if(ends.begin(), ends.end(), [](const Candidate& c) { return c.end.is_tip; }));
-  const std::size_t inlet_idx = choose_inlet(ends, capped, graph, options, result);
-  const Candidate& inlet_end = ends[inlet_idx];
   EndChoice choice;
+  const std::size_t inlet_idx = choose_inlet(ends, capped, graph, options, choice.inlet_doubts, result);
+  const Candidate& inlet_end = ends[inlet_idx];
   choice.inlet = inlet_end.end;
+  choice.inlet_end_as_outlet = inlet_end.end;
+  choice.inlet_end_name = "outlet at the first inlet's end, " + point_text(inlet_end.position_mm);
   if (inlet_end.end.is_tip) choice.inlet.voronoi_idx = inlet_end.inlet_vertex;
   require(choice.inlet.voronoi_idx >= 0, surface_file, "inlet at " + point_text(inlet_end.position_mm),
           "has no inner Voronoi vertex (is the opening degenerate?)");
@@ -476,6 +484,103 @@ std::vector<std::vector<int>> paths_inside(const VoronoiGraph& graph, const Surf
     return queries.segment_crosses(graph.positions_mm[a], graph.positions_mm[b]);
   };
   return minimal_paths_inside(graph, ends.inlet.voronoi_idx, targets, leaves_surface, &ends.from_inlet);
+}
+
+// Whether the trunk decides the inlet: only when nothing else did (no --inlet, no --outlets, and no
+// openings, whose widest is where a clipped tree enters its organ).
+bool inlet_may_move_to_trunk(const CenterlineOptions& options, const CappedSurface& capped) {
+  return options.inlet_at_trunk && options.inlet.empty() && options.outlets.empty() && capped.ends.empty();
+}
+
+// Whether the line to `outlet` along `path` (from the new inlet) belongs to the tree the trunk leads
+// to: it runs through the trunk's middle, and it does not end on the new inlet's own cap (within two
+// inlet radii of it, or shorter than a branch may be: the InletCap rule, for an inlet inside the lumen).
+bool runs_up_the_trunk(const End& outlet, const std::vector<int>& path, const VoronoiGraph& graph,
+                       const TrunkInlet& trunk, const CenterlineOptions& options) {
+  const auto position = [&](int v) -> const Point3& {
+    return graph.positions_mm[static_cast<std::size_t>(v)];
+  };
+  const bool through_middle = std::any_of(path.begin(), path.end(), [&](int v) {
+    return distance_mm(position(v), trunk.trunk_middle_mm) <= trunk.trunk_radius_mm;
+  });
+  if (!through_middle) return false;
+  const std::size_t last = outlet.is_tip ? closed_end(graph, path, options) : path.size() - 1;
+  const std::vector<int> line(path.begin(), path.begin() + static_cast<std::ptrdiff_t>(last) + 1);
+  const double inlet_radius_mm = graph.radius_mm[static_cast<std::size_t>(path.front())];
+  return path_length_mm(graph, line) >= options.tip_min_branch_radii * inlet_radius_mm &&
+         distance_mm(position(path[last]), position(path.front())) >= 2.0 * inlet_radius_mm;
+}
+
+// Removes the outlets whose line from the new inlet does not run up the trunk; returns how many.
+std::size_t leave_out_ends_off_the_trunk(EndChoice& ends, std::vector<std::vector<int>>& paths,
+                                         const VoronoiGraph& graph, const TrunkInlet& trunk,
+                                         const CenterlineOptions& options) {
+  std::size_t n_kept = 0;
+  for (std::size_t o = 0; o < paths.size(); ++o) {
+    // (An unreachable end stays, for the error that names it.)
+    if (!paths[o].empty() && !runs_up_the_trunk(ends.outlets[o], paths[o], graph, trunk, options)) continue;
+    if (n_kept != o) {  // (a self-move would empty them)
+      ends.outlets[n_kept] = ends.outlets[o];
+      ends.names[n_kept] = std::move(ends.names[o]);
+      paths[n_kept] = std::move(paths[o]);
+    }
+    ++n_kept;
+  }
+  const std::size_t n_removed = paths.size() - n_kept;
+  ends.outlets.resize(n_kept);
+  ends.names.resize(n_kept);
+  paths.resize(n_kept);
+  return n_removed;
+}
+
+// Moves the inlet to the end of the trunk that faces the smaller part of the tree (trunk.h), when it
+// is not there, leaving out the ends beyond it and recomputing the paths. Returns whether it moved.
+bool move_inlet_to_trunk(EndChoice& ends, std::vector<std::vector<int>>& paths, const VoronoiGraph& graph,
+                         const SurfaceQueries& queries, const CenterlineOptions& options,
+                         const std::filesystem::path& surface_file, CenterlineResult& result) {
+  std::vector<int> line_end(paths.size(), -1);
+  for (std::size_t o = 0; o < paths.size(); ++o) {
+    if (paths[o].empty()) continue;
+    line_end[o] = ends.outlets[o].is_tip ? paths[o][closed_end(graph, paths[o], options)] : paths[o].back();
+  }
+  const TrunkOptions trunk_options{options.tip_min_branch_radii, options.max_tributary_share};
+  const TrunkInlet trunk = trunk_inlet(graph, paths, line_end, trunk_options);
+  if (!trunk.moves) return false;
+
+  EndChoice moved;
+  moved.inlet.voronoi_idx = trunk.inlet_vertex;
+  const auto keep = [&](const End& end, const std::string& name) {
+    if (end.voronoi_idx == trunk.inlet_vertex) return;
+    moved.outlets.push_back(end);
+    moved.names.push_back(name);
+  };
+  for (std::size_t o = 0; o < ends.outlets.size(); ++o) {
+    if (std::find(trunk.left_out.begin(), trunk.left_out.end(), o) == trunk.left_out.end())
+      keep(ends.outlets[o], ends.names[o]);
+  }
+  if (trunk.first_inlet_is_outlet) keep(ends.inlet_end_as_outlet, ends.inlet_end_name);
+  moved.from_inlet = minimal_path_tree(graph, trunk.inlet_vertex);
+
+  ends = std::move(moved);
+  paths = paths_inside(graph, queries, ends);
+  // The minimal paths from the new inlet may take other ways than those from the first; an end whose
+  // line does not run up the trunk lies on the inlet's side after all, and is left out too.
+  const std::size_t n_left_out =
+      trunk.left_out.size() + leave_out_ends_off_the_trunk(ends, paths, graph, trunk, options);
+  require_outlets(ends, surface_file);
+
+  char text[512];
+  std::snprintf(text, sizeof text,
+                "the inlet is the end of the widest vessel (radius %.3g mm, %.3g mm long) that faces the "
+                "smaller part of the tree, at %s; %zu end(s) beyond it (%.3g mm of line, %.2g%% of all) are "
+                "left out as the trunk's tributaries%s (give --inlet to choose, or --inlet-at-trunk=false)",
+                trunk.trunk_radius_mm, trunk.trunk_length_mm,
+                point_text(graph.positions_mm[static_cast<std::size_t>(trunk.inlet_vertex)]).c_str(),
+                n_left_out, trunk.left_out_length_mm,
+                100.0 * trunk.left_out_length_mm / trunk.total_length_mm,
+                trunk.first_inlet_is_outlet ? ", and the first inlet's end is an outlet" : "");
+  warn(result, text);
+  return true;
 }
 
 // The points and radii of a line along `path` up to its vertex `last`, carried to the centres of
@@ -548,6 +653,9 @@ void CenterlineOptions::check() const {
   require_option(std::isfinite(closed_end_radius_fraction) && closed_end_radius_fraction > 0.0 &&
                      closed_end_radius_fraction <= 1.0,
                  "closed_end_radius_fraction", "must be in (0, 1]");
+  require_option(
+      std::isfinite(max_tributary_share) && max_tributary_share >= 0.0 && max_tributary_share < 1.0,
+      "max_tributary_share", "must be in [0, 1)");
 }
 
 CenterlineResult compute_centerlines(const TriangleMesh& surface, const CenterlineOptions& options,
@@ -568,12 +676,17 @@ CenterlineResult compute_centerlines(const TriangleMesh& surface, const Centerli
   result.n_voronoi_edges = graph.n_edges();
 
   start = std::chrono::steady_clock::now();
-  const EndChoice ends = choose_ends(capped, graph, options, surface_file, result);
+  EndChoice ends = choose_ends(capped, graph, options, surface_file, result);
   require_outlets(ends, surface_file);
   result.timings.endpoints_s = seconds_since(start);
 
   start = std::chrono::steady_clock::now();
-  const std::vector<std::vector<int>> paths = paths_inside(graph, queries, ends);
+  std::vector<std::vector<int>> paths = paths_inside(graph, queries, ends);
+  const bool moved = inlet_may_move_to_trunk(options, capped) &&
+                     move_inlet_to_trunk(ends, paths, graph, queries, options, surface_file, result);
+  if (!moved) {
+    for (const std::string& doubt : ends.inlet_doubts) warn(result, doubt);
+  }
   result.timings.paths_s = seconds_since(start);
 
   start = std::chrono::steady_clock::now();

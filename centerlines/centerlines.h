@@ -34,6 +34,11 @@ struct CenterlineOptions {
   double tip_min_branch_radii = 2.0;  // closed surfaces: shortest branch counted as an outlet, in radii
   bool exact_inside_test = true;      // confirm internal Voronoi vertices by ray parity (else VMTK's test)
   bool flat_caps_as_openings = true;  // closed surfaces: flat end caps become openings (flat_caps.h)
+  // Closed surfaces without --inlet: the inlet moves to the end of the widest vessel that faces the
+  // smaller part of the tree, leaving out what lies beyond it when that is at most
+  // max_tributary_share of the lines' length (trunk.h).
+  bool inlet_at_trunk = true;
+  double max_tributary_share = 0.2;
 
   template <class Fields>
   void fields(Fields& f) {
@@ -56,9 +61,15 @@ struct CenterlineOptions {
       "confirm each internal Voronoi vertex by ray parity (off: VMTK's normal test alone, faster)");
     f("tip_min_branch_radii", tip_min_branch_radii,
       "closed surfaces: shortest side branch taken as an outlet, in radii of its parent");
+    f("inlet_at_trunk", inlet_at_trunk,
+      "closed surfaces without --inlet: start the lines at the end of the widest vessel that faces the "
+      "smaller part of the tree");
+    f("max_tributary_share", max_tributary_share,
+      "inlet_at_trunk: most of the lines' length that may be left out beyond the trunk's end (0-1)");
   }
   // Throws Error for an inlet that is not 3 numbers, a non-positive step, a negative smoothing, a
-  // coverage not above 1, a minimum branch below the coverage or a closed-end fraction outside (0, 1].
+  // coverage not above 1, a minimum branch below the coverage, a closed-end fraction outside (0, 1] or a
+  // tributary share outside [0, 1).
   void check() const;
 };
 

@@ -270,12 +270,30 @@ TEST_F(RealData, AtlasPartsAreUnitedNotStitchedInsideOut) {
               graph.network.vessels.size());
   EXPECT_GT(graph.network.vessels.size(), 3U);
   // The atlas' trunk ends in the stubs of the splenic and mesenteric veins, narrower than the wide
-  // ends where the parts meet, and no end has a trunk the lines share: the automatic inlet is a guess,
-  // and the user is told to give --inlet rather than handed a tree grown from a hub.
-  const bool warned = std::any_of(lines.warnings.begin(), lines.warnings.end(), [](const std::string& w) {
-    return w.find("give --inlet") != std::string::npos;
-  });
-  EXPECT_TRUE(warned);
+  // bulge where the parts meet, and no end has a trunk the lines share. The lines from that first
+  // guess show the trunk, the widest vessel: the inlet moves to its end that faces the small side of
+  // the tree (the stubs), which are left out and said to be, so that the root is the widest vessel.
+  const auto warned = [&](const std::string& text) {
+    return std::any_of(lines.warnings.begin(), lines.warnings.end(),
+                       [&](const std::string& w) { return w.find(text) != std::string::npos; });
+  };
+  EXPECT_TRUE(warned("left out as the trunk's tributaries"));
+  // A vessel shorter than three of its radii lies within a junction's bulge (here where the parts
+  // overlap at the hilum), whose inscribed spheres are the junction's, wider than any vessel that
+  // meets there; among the others the root is the widest. Before, the root was a 2.4 mm stub in that
+  // bulge with 9 daughters.
+  constexpr double kVesselRadii = 3.0;
+  const Vessel& root = graph.network.vessels.front();
+  EXPECT_FALSE(root.parent.has_value());
+  EXPECT_GE(root.length, kVesselRadii * root.radius_in) << "the root is no trunk";
+  EXPECT_LE(root.children.size(), 4U);
+  for (const Vessel& v : graph.network.vessels) {
+    if (v.length < kVesselRadii * v.radius_in) continue;
+    EXPECT_LE(v.radius_in, root.radius_in) << "vessel " << v.id << " is wider than the root";
+  }
+  std::printf("measured: atlas root: radius %.2f mm, length %.1f mm, %zu daughters\n", root.radius_in,
+              root.length, root.children.size());
+  fs::remove_all(out);
   fs::remove_all(out);
 }
 
