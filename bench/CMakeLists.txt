@@ -51,3 +51,8 @@ target_link_libraries(bench_graph PRIVATE hepaflow_graph hepaflow_phantom)
 # refined reference grid (RMS of p and q at three points of every vessel; CPU time, periods, steps).
 add_executable(bench_solver_accuracy bench_solver_accuracy.cpp)
 target_link_libraries(bench_solver_accuracy PRIVATE hepaflow_solver hepaflow_phantom)
+
+# compare_openbf_reference: an openBF model (e.g. ADAN56 with openBF's test/adan/ref files, fetched
+# outside the repository) imported and solved, against openBF's own results (issue 17, docs/interop.md).
+add_executable(compare_openbf_reference compare_openbf_reference.cpp)
+target_link_libraries(compare_openbf_reference PRIVATE hepaflow_interop)

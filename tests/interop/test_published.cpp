@@ -1,0 +1,93 @@
+// Verification beyond round trips (issue 17): public models, imported with `hepaflow convert`'s readers
+// and solved by hepaflow, against the results their own tool publishes.
+//
+// svOneDSolver (SimVascular) checks its solver with test decks (tests/cases/*.in) and the values its
+// test_integration.py expects. The decks here (tests/interop/data/sv_*.in) describe the same physical
+// cases; each header names the deck and test it follows. hepaflow is compared at the same quantity and
+// place; svOneDSolver checks its last time step, which for these steady cases is the steady state, so
+// hepaflow's last-period mean is compared. Tolerances are svOneDSolver's own where hepaflow meets them;
+// the comments say where and why they differ.
+//
+// Not covered here (docs/interop.md): the pressure-inlet and pressure-outlet decks (hepaflow prescribes
+// the inlet flow and has no prescribed-pressure outlet), and bifurcation_RCR, whose expected values are
+// the second cycle of a run that has not reached its periodic state, started from a state (capacitors
+// at p_ref) that hepaflow's InitialState does not offer.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "interop/convert.h"
+#include "solver/inflow.h"
+#include "solver/simulation.h"
+
+namespace hepaflow::interop {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kData = "tests/interop/data";
+
+solver::SimulationResult solve_deck(const std::string& deck) {
+  const Model model = find_format("svonedsolver").read(kData / deck);
+  const solver::InflowWaveform inflow(model.inflow->t_s, model.inflow->q_ml_per_s,
+                                      model.params.flow.period_s);
+  return solver::simulate(model.network, model.params, inflow);
+}
+
+// |actual/expected − 1| <= rtol, with both numbers in the message; the agreement is printed too.
+void expect_relative(double expected, double actual, double rtol, const std::string& what) {
+  std::printf("%-18s hepaflow %.10g, svOneDSolver %.10g, |ratio - 1| = %.1e\n", what.c_str(), actual,
+              expected, std::abs(actual / expected - 1.0));
+  EXPECT_LE(std::abs(actual / expected - 1.0), rtol)
+      << what << ": hepaflow " << actual << ", svOneDSolver " << expected << " (rtol " << rtol << ")";
+}
+
+TEST(PublishedSvOneDSolver, TubeWithRcrOutlet) {
+  // tests/cases/tube_rcr.in, test_tube_rcr: p_in = Q (8 pi mu L / A^2 + Rp + Rd).
+  const solver::SimulationResult r = solve_deck("sv_tube_rcr.in");
+  const solver::VesselResult& tube = r.vessels.at(0);
+  // svOneDSolver's rtol 1e-7 on p_in is not met by hepaflow (1.1e-7): its tube widens by
+  // p / ((4/3) Eh/r0) ~ 1.1e-6 of its area under the wall law both tools share (A_out below), which
+  // lowers the Poiseuille drop (~1/A^2) by up to ~2.2e-6 of its 1005 dyn/cm^2, i.e. 2e-7 of p_in. 5e-7
+  // is that effect with a margin, still 1/180000 of the pressure drop being checked.
+  expect_relative(11005.30965, tube.mean_p.front(), 5e-7, "p_in");
+  // p_out = Q (Rp + Rd) whatever the wall: svOneDSolver's 1e-8.
+  expect_relative(10000.0, tube.mean_p.back(), 1e-8, "p_out");
+  // svOneDSolver's 1e-16 is below round-off of a time-stepped run; a steady start keeps hepaflow's
+  // outflow at the inflow to round-off of ~1e6 steps.
+  expect_relative(100.0, tube.mean_q_out, 1e-10, "q_out");
+  expect_relative(1.0, tube.series[2].a.back(), 1e-5, "A_out");
+}
+
+// tests/cases/bifurcation_R.in (test_bifurcation_R) and bifurcation_R_linear.in (the same expected
+// values): Poiseuille drops in the parent and in each daughter, the daughters in parallel into R.
+void expect_published_bifurcation(const std::string& deck) {
+  SCOPED_TRACE(deck);
+  const solver::SimulationResult r = solve_deck(deck);
+  const solver::VesselResult& parent = r.vessels.at(0);
+  // svOneDSolver's rtol 1e-5 on every value.
+  constexpr double kRtol = 1e-5;
+  expect_relative(3997.46433118937, parent.mean_p.front(), kRtol, "parent p_in");
+  expect_relative(3984.67700709878, parent.mean_p.back(), kRtol, "parent p_out");
+  for (int id : {1, 2}) {
+    const solver::VesselResult& daughter = r.vessels.at(static_cast<std::size_t>(id));
+    const std::string which = "daughter " + std::to_string(id);
+    expect_relative(3984.67700709878, daughter.mean_p.front(), kRtol, which + " p_in");
+    expect_relative(3958.0048, daughter.mean_p.back(), kRtol, which + " p_out");
+    expect_relative(3.9925, daughter.mean_q_out, kRtol, which + " q_out");
+  }
+}
+
+TEST(PublishedSvOneDSolver, BifurcationWithResistancesOlufsenWall) {
+  expect_published_bifurcation("sv_bifurcation_R.in");
+}
+
+TEST(PublishedSvOneDSolver, BifurcationWithResistancesLinearWall) {
+  expect_published_bifurcation("sv_bifurcation_R_linear.in");
+}
+
+}  // namespace
+}  // namespace hepaflow::interop
