@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "pipeline/atomic_file.h"
+#include "pipeline/csv.h"
 #include "pipeline/error.h"
 #include "pipeline/manifest.h"
 #include "pipeline/options.h"
@@ -43,7 +44,116 @@ std::string format(double value) {
 
 }  // namespace
 
-TargetsFile read_targets(const std::filesystem::path& file) {
+namespace {
+
+// The values of a waveform file at phases i/n_points of its period, and its signal (from its column).
+struct ResampledWaveform {
+  WaveformSignal signal = WaveformSignal::kPressure;
+  std::vector<double> values;
+};
+
+ResampledWaveform resample_waveform_file(const std::filesystem::path& csv, int n_points,
+                                         std::optional<double> period_s) {
+  const CsvTable table = read_csv(csv);
+  const bool has_p = std::find(table.header.begin(), table.header.end(), "p_mmHg") != table.header.end();
+  const bool has_q = std::find(table.header.begin(), table.header.end(), "q_ml_s") != table.header.end();
+  require(has_p != has_q, csv, "header", "needs a column t_s and one of p_mmHg (pressure) or q_ml_s (flow)");
+  ResampledWaveform out;
+  out.signal = has_p ? WaveformSignal::kPressure : WaveformSignal::kFlow;
+  const std::vector<double> t = table.column_values("t_s", csv);
+  const std::vector<double> y = table.column_values(has_p ? "p_mmHg" : "q_ml_s", csv);
+  require(t.size() >= 2, csv, "", "needs at least 2 rows (t = 0 and t = T)");
+  auto row = [](std::size_t r) { return "row " + std::to_string(r + 1) + " (data rows counted from 1)"; };
+  for (std::size_t r = 1; r < t.size(); ++r) {
+    require(t[r] > t[r - 1], csv, row(r),
+            "t_s = " + format(t[r]) + " s does not increase (previous row " + format(t[r - 1]) + " s)");
+  }
+  // One period, t = 0 (the start of the inflow period) to t = T; to 0.1 % of T, what a recording's
+  // clock is good to.
+  const double period = t.back();
+  require(std::abs(t.front()) <= 1e-3 * period, csv, row(0),
+          "t_s = " + format(t.front()) + " s: a waveform starts at t = 0, the start of the inflow period");
+  if (period_s) {
+    require(std::abs(period - *period_s) <= 1e-3 * *period_s, csv, row(t.size() - 1),
+            "the waveform ends at t = " + format(period) + " s: it must cover one period, to t = T = " +
+                format(*period_s) + " s (flow.period_s of the parameter file)");
+  }
+  for (int i = 0; i < n_points; ++i) {
+    const double ti = period * static_cast<double>(i) / n_points;
+    const auto upper = std::upper_bound(t.begin(), t.end(), ti);
+    if (upper == t.begin()) {
+      out.values.push_back(y.front());
+      continue;
+    }
+    const auto k = static_cast<std::size_t>(upper - t.begin()) - 1;
+    if (k + 1 >= t.size()) {
+      out.values.push_back(y.back());
+      continue;
+    }
+    const double w = (ti - t[k]) / (t[k + 1] - t[k]);
+    out.values.push_back((1.0 - w) * y[k] + w * y[k + 1]);
+  }
+  return out;
+}
+
+std::vector<Target> read_waveform_target(const toml::table& entry, const std::filesystem::path& file,
+                                         const std::string& item, std::optional<double> period_s) {
+  for (const char* needed : {"vessel", "location", "sd"})
+    require(entry.count(needed) == 1, file, item + "." + needed, "missing");
+  for (const char* scalar_only : {"quantity", "value"}) {
+    require(entry.count(scalar_only) == 0, file, item + "." + scalar_only,
+            "a waveform target has no " + std::string(scalar_only) + " (its file's column gives the signal)");
+  }
+  Target base;
+  base.output.vessel_id = toml_to<int>(entry.at("vessel"), file, item + ".vessel", {});
+  base.output.location = toml_to<Location>(entry.at("location"), file, item + ".location", {});
+  base.sd = toml_to<double>(entry.at("sd"), file, item + ".sd", {});
+  require(std::isfinite(base.sd) && base.sd > 0.0, file, item + ".sd", "must be positive");
+  const int n_points =
+      entry.count("points") ? toml_to<int>(entry.at("points"), file, item + ".points", {}) : 20;
+  require(n_points >= 2 && n_points <= 1000, file, item + ".points", "must be between 2 and 1000");
+  const std::filesystem::path csv =
+      file.parent_path() / toml_to<std::string>(entry.at("waveform"), file, item + ".waveform", {});
+  const ResampledWaveform waveform = resample_waveform_file(csv, n_points, period_s);
+  std::vector<Target> points;
+  for (int i = 0; i < n_points; ++i) {
+    Target point = base;
+    point.value = waveform.values[static_cast<std::size_t>(i)];
+    point.waveform = WaveformPoint{waveform.signal, static_cast<double>(i) / n_points};
+    points.push_back(point);
+  }
+  return points;
+}
+
+}  // namespace
+
+std::string Target::name() const {
+  if (!waveform) return output.name();
+  return "vessel_" + std::to_string(output.vessel_id) + "_" + enum_name(output.location) +
+         (waveform->signal == WaveformSignal::kPressure ? "_p_waveform_mmHg@" : "_q_waveform_ml_s@") +
+         format(waveform->phase);
+}
+
+double target_model_value(const solver::SimulationResult& result, const Target& target,
+                          const std::filesystem::path& file, const std::string& item) {
+  if (!target.waveform) return quantity_value(result, target.output, file, item);
+  const auto vessel = static_cast<std::size_t>(target.output.vessel_id);
+  require(target.output.vessel_id >= 0 && vessel < result.vessels.size(), file, item,
+          "vessel " + std::to_string(target.output.vessel_id) + " is not a vessel of the network");
+  const solver::PointSeries& series =
+      result.vessels[vessel].series[static_cast<std::size_t>(target.output.location)];
+  const bool pressure = target.waveform->signal == WaveformSignal::kPressure;
+  const std::vector<double>& y = pressure ? series.p : series.q;
+  if (y.empty()) throw InternalError("empty series of vessel " + std::to_string(target.output.vessel_id));
+  // Sample k is at t = k·T/n over the period: periodic linear interpolation at phase·n.
+  const double position = target.waveform->phase * static_cast<double>(y.size());
+  const auto k = static_cast<std::size_t>(std::floor(position)) % y.size();
+  const double w = position - std::floor(position);
+  const double value = (1.0 - w) * y[k] + w * y[(k + 1) % y.size()];
+  return pressure ? value / solver::kDynPerCm2PerMmHg : value;  // mmHg, or cm^3/s = mL/s
+}
+
+TargetsFile read_targets(const std::filesystem::path& file, std::optional<double> period_s) {
   const toml::value root_value = parse_toml_file(file);
   require(root_value.is_table(), file, "", "must be a TOML table");
   const toml::table& root = root_value.as_table();
@@ -53,13 +163,23 @@ TargetsFile read_targets(const std::filesystem::path& file) {
   const auto found = root.find("target");
   require(found != root.end() && found->second.is_array() && !found->second.as_array().empty(), file,
           "target", "give at least one [[target]] entry (vessel, location, quantity, value, sd)");
-  std::size_t index = 0;
+  int index = 0;
   for (const toml::value& entry_value : found->second.as_array()) {
-    const std::string item = "target[" + std::to_string(index++) + "]";
+    const int entry_idx = index++;
+    const std::string item = "target[" + std::to_string(entry_idx) + "]";
     require(entry_value.is_table(), file, item, "must be a table");
     const toml::table& entry = entry_value.as_table();
+    if (entry.count("waveform") == 1) {
+      require_known_keys(entry, {"vessel", "location", "waveform", "sd", "points"}, file, item);
+      for (Target& point : read_waveform_target(entry, file, item, period_s)) {
+        point.entry = entry_idx;
+        targets.targets.push_back(point);
+      }
+      continue;
+    }
     require_known_keys(entry, {"vessel", "location", "quantity", "value", "sd"}, file, item);
     Target target;
+    target.entry = entry_idx;
     target.output = read_output_quantity(entry, file, item);
     for (const char* needed : {"value", "sd"})
       require(entry.count(needed) == 1, file, item + "." + needed, "missing");
@@ -82,6 +202,8 @@ void CalibrateOptions::check() const {
   require_option(xtol > 0.0 && xtol < 1.0, "xtol", "must be in (0, 1)");
   require_option(ftol >= 0.0, "ftol", "must be non-negative");
   require_option(!periods || *periods >= 1, "periods", "must be at least 1");
+  require_option(periodicity_tolerance > 0.0 && periodicity_tolerance < 1.0, "periodicity_tolerance",
+                 "must be in (0, 1)");
   require_option(jacobian_step > 0.0 && jacobian_step < 0.5, "jacobian_step", "must be in (0, 0.5)");
 }
 
@@ -100,32 +222,49 @@ CalibrationResult calibrate_model(SolverModel& model, const TargetsFile& targets
     result.x_start.push_back(x0);
   }
 
-  // The same grid in time and the same number of periods for every run.
-  model.settings().fixed_periods.reset();
-  model.settings().min_steps_per_period = steps_for_ranges(model, free, result.x_start);
+  // The same grid in time for every run; and either the same number of periods, or each run from the
+  // last one's state to a tight periodicity.
+  SolverRunSettings& settings = model.settings();
+  settings.fixed_periods.reset();
+  settings.warm_start = false;
+  settings.periodicity_tolerance.reset();
+  model.clear_warm_state();
+  settings.min_steps_per_period = steps_for_ranges(model, free, result.x_start);
+  result.steps_per_period = *settings.min_steps_per_period;
   if (options.periods) {
-    model.settings().fixed_periods = *options.periods;
+    settings.fixed_periods = *options.periods;
+  } else if (options.warm_start) {
+    settings.warm_start = true;
+    settings.periodicity_tolerance = options.periodicity_tolerance;
   } else {
     const solver::SimulationResult start = model.simulate_at(result.x_start);
-    model.settings().fixed_periods = start.n_periods + 2;
+    settings.fixed_periods = start.n_periods + 2;
   }
-  result.periods = *model.settings().fixed_periods;
-  result.steps_per_period = *model.settings().min_steps_per_period;
-  Progress::note("calibrate: " + std::to_string(result.periods) + " periods per run, at least " +
-                 std::to_string(result.steps_per_period) + " steps per period");
+  result.periods = settings.fixed_periods.value_or(0);
+  Progress::note("calibrate: " +
+                 (result.periods > 0 ? std::to_string(result.periods) + " periods per run"
+                                     : "each run from the last one's state until periodic to " +
+                                           format(options.periodicity_tolerance) + " of the pulse") +
+                 ", at least " + std::to_string(result.steps_per_period) + " steps per period");
 
+  int last_periods = 0;  // of the latest run
   auto model_values = [&](const std::vector<double>& x) {
     const solver::SimulationResult run = model.simulate_at(x);
+    last_periods = run.n_periods;
+    result.total_periods += run.n_periods;
+    ++result.n_runs;
+    if (run.warm_start.rfind("ignored", 0) == 0 && result.n_warm_ignored++ == 0)
+      result.first_warm_ignored = run.warm_start;
     std::vector<double> m;
     for (std::size_t i = 0; i < targets.targets.size(); ++i) {
-      m.push_back(quantity_value(run, targets.targets[i].output, options.targets,
-                                 "target[" + std::to_string(i) + "]"));
+      m.push_back(target_model_value(run, targets.targets[i], options.targets,
+                                     "target[" + std::to_string(targets.targets[i].entry) + "]"));
     }
     return m;
   };
   result.m_start = model_values(result.x_start);
   result.chi2_start = chi2_of(targets.targets, result.m_start);
-  result.history.push_back({result.x_start, result.chi2_start});
+  result.history.push_back({result.x_start, result.chi2_start, last_periods});
 
   // BOBYQA on u ∈ [0, 1]^k. Solver Errors inside the box are a large χ² (the optimiser backs off);
   // anything else stops the optimiser and is rethrown.
@@ -146,7 +285,7 @@ CalibrationResult calibrate_model(SolverModel& model, const TargetsFile& targets
     try {
       const std::vector<double> m = model_values(x);
       const double chi2 = chi2_of(targets.targets, m);
-      result.history.push_back({x, chi2});
+      result.history.push_back({x, chi2, last_periods});
       worst_chi2 = std::max(worst_chi2, chi2);
       if (chi2 < best.chi2) best = {chi2, x, m};
       progress.advance();
@@ -154,7 +293,7 @@ CalibrationResult calibrate_model(SolverModel& model, const TargetsFile& targets
     } catch (const Error& e) {
       Progress::note("calibrate: the solver failed at this point (a large chi^2 instead): " +
                      std::string(e.what()));
-      result.history.push_back({x, std::numeric_limits<double>::quiet_NaN()});
+      result.history.push_back({x, std::numeric_limits<double>::quiet_NaN(), 0});
       progress.advance();
       return 10.0 * worst_chi2 + 1e6;
     } catch (...) {
@@ -278,6 +417,12 @@ CalibrationResult calibrate_model(SolverModel& model, const TargetsFile& targets
           "whole number of generations, so only the plateau it lies on is determined)");
     }
   }
+  if (result.n_warm_ignored > 0) {
+    Progress::note("calibrate: " + std::to_string(result.n_warm_ignored) +
+                   " runs could not continue from the previous state and started from the steady state "
+                   "(the first: " +
+                   result.first_warm_ignored + ")");
+  }
   if (result.rank < static_cast<int>(k)) {
     Progress::note("calibrate: the targets determine only " + std::to_string(result.rank) + " of " +
                    std::to_string(k) + " parameter combinations (see correlations.csv)");
@@ -294,7 +439,13 @@ std::string csv_text(const std::string& text) {
   return quoted + "\"";
 }
 
-std::string target_name(const Target& target) { return target.output.name(); }
+std::string target_name(const Target& target) { return target.name(); }
+
+// The quantity column of residuals.csv: a waveform point's signal.
+std::string quantity_text(const Target& target) {
+  if (!target.waveform) return enum_name(target.output.quantity);
+  return target.waveform->signal == WaveformSignal::kPressure ? "p_waveform_mmHg" : "q_waveform_ml_s";
+}
 
 std::vector<std::filesystem::path> write_outputs(const CalibrateOptions& options, const SolverModel& model,
                                                  const TargetsFile& targets,
@@ -334,15 +485,18 @@ std::vector<std::filesystem::path> write_outputs(const CalibrateOptions& options
 
   written.push_back(dir / "residuals.csv");
   write_stream_atomically(written.back(), [&](std::ostream& out) {
-    out << "# targets in their quantities' units (mmHg, mL/s, Pa); residual = (model - value) / sd\n";
-    out << "target,vessel,location,quantity,value,sd,model_start,model_fit,residual_start,residual_fit\n";
+    out << "# targets in their quantities' units (mmHg, mL/s, Pa); residual = (model - value) / sd; a "
+           "waveform\n# target has one row per resampled point, at phase t/T of the period (empty for the "
+           "others)\n";
+    out << "target,vessel,location,quantity,value,sd,model_start,model_fit,residual_start,residual_fit,"
+           "phase\n";
     for (std::size_t i = 0; i < targets.targets.size(); ++i) {
       const Target& t = targets.targets[i];
-      out << i << "," << t.output.vessel_id << "," << enum_name(t.output.location) << ","
-          << enum_name(t.output.quantity) << "," << format(t.value) << "," << format(t.sd) << ","
-          << format(result.m_start[i]) << "," << format(result.m_fit[i]) << ","
-          << format((result.m_start[i] - t.value) / t.sd) << "," << format((result.m_fit[i] - t.value) / t.sd)
-          << "\n";
+      out << i << "," << t.output.vessel_id << "," << enum_name(t.output.location) << "," << quantity_text(t)
+          << "," << format(t.value) << "," << format(t.sd) << "," << format(result.m_start[i]) << ","
+          << format(result.m_fit[i]) << "," << format((result.m_start[i] - t.value) / t.sd) << ","
+          << format((result.m_fit[i] - t.value) / t.sd) << ","
+          << (t.waveform ? format(t.waveform->phase) : std::string()) << "\n";
     }
   });
 
@@ -380,14 +534,15 @@ std::vector<std::filesystem::path> write_outputs(const CalibrateOptions& options
   written.push_back(dir / "convergence.csv");
   write_stream_atomically(written.back(), [&](std::ostream& out) {
     out << "# one row per solver run of the optimiser (0: the start); chi2 dimensionless (nan: the solver "
-           "failed)\n";
-    out << "evaluation,chi2,best_chi2";
+           "failed); periods: the run's (0: it failed)\n";
+    out << "evaluation,chi2,best_chi2,periods";
     for (const ParameterRange& range : free) out << "," << csv_text(range.key.text);
     out << "\n";
     double best = std::numeric_limits<double>::infinity();
     for (std::size_t e = 0; e < result.history.size(); ++e) {
       if (std::isfinite(result.history[e].chi2)) best = std::min(best, result.history[e].chi2);
-      out << e << "," << format(result.history[e].chi2) << "," << format(best);
+      out << e << "," << format(result.history[e].chi2) << "," << format(best) << ","
+          << result.history[e].periods;
       for (double x : result.history[e].x) out << "," << format(x);
       out << "\n";
     }
@@ -421,12 +576,12 @@ CalibrationResult calibrate(const CalibrateOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const Network network = solver::read_solver_network(options.network);
   const solver::SolverParameters params = solver::read_parameters(options.params);
-  const TargetsFile targets = read_targets(options.targets);
+  const TargetsFile targets = read_targets(options.targets, params.flow.period_s);
   std::vector<OutputQuantity> outputs;
   std::vector<std::string> items;
   for (std::size_t i = 0; i < targets.targets.size(); ++i) {
     outputs.push_back(targets.targets[i].output);
-    items.push_back("target[" + std::to_string(i) + "]");
+    items.push_back("target[" + std::to_string(targets.targets[i].entry) + "]");
   }
   check_against_network(network, targets.free, outputs, items, options.targets);
   std::vector<ParameterKey> keys;
@@ -448,6 +603,8 @@ CalibrationResult calibrate(const CalibrateOptions& options) {
   record_standalone_stage(options.output, record);
   std::fprintf(stderr, "calibrate: chi^2 %.4g -> %.4g after %zu solver runs (%s)\n", result.chi2_start,
                result.chi2_fit, result.history.size(), result.stop_reason.c_str());
+  std::fprintf(stderr, "calibrate: %d solver runs in all, %.2f periods per run\n", result.n_runs,
+               static_cast<double>(result.total_periods) / std::max(1, result.n_runs));
   for (std::size_t j = 0; j < targets.free.size(); ++j) {
     std::fprintf(stderr, "calibrate: %s = %.6g (start %.6g)\n", targets.free[j].key.text.c_str(),
                  result.x_fit[j], result.x_start[j]);

@@ -1,5 +1,6 @@
 #include "inference/model.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -14,6 +15,7 @@ SolverModel::SolverModel(Network network, solver::SolverParameters base, std::fi
                          std::vector<ParameterKey> keys, std::vector<OutputQuantity> outputs,
                          SolverRunSettings settings)
     : network_(std::move(network)),
+      network_cm_(convert_length_unit(network_, LengthUnit::kCentimetre)),
       base_(std::move(base)),
       params_file_(std::move(params_file)),
       inflow_(std::move(inflow)),
@@ -52,18 +54,64 @@ int SolverModel::planned_steps_at(const std::vector<double>& x) const {
   return solver::plan_simulation(network_, params, inflow_for(params), options).n_steps_per_period;
 }
 
+void SolverModel::clear_warm_state() {
+  std::lock_guard<std::mutex> lock(warm_mutex_);
+  warm_states_.clear();
+}
+
+SolverModel::GridKey SolverModel::grid_key(const solver::SolverParameters& params,
+                                           int n_steps_per_period) const {
+  GridKey key = {n_steps_per_period};
+  for (const Vessel& vessel : network_cm_.vessels)
+    key.push_back(static_cast<int>(solver::grid_points(vessel, params)));
+  return key;
+}
+
 solver::SimulationResult SolverModel::simulate_at(const std::vector<double>& x) const {
-  const solver::SolverParameters params = parameters_at(x);
+  solver::SolverParameters params = parameters_at(x);
+  if (settings_.periodicity_tolerance)
+    params.numerics.periodicity_tolerance = *settings_.periodicity_tolerance;
   const solver::InflowWaveform inflow = inflow_for(params);
   solver::SimulationOptions options;
   options.initial_state = settings_.initial_state;
   options.fixed_periods = settings_.fixed_periods;
   options.record_point_means = false;
+  int planned = 0;
   if (settings_.min_steps_per_period) {
-    const int planned = solver::plan_simulation(network_, params, inflow, options).n_steps_per_period;
+    planned = solver::plan_simulation(network_, params, inflow, options).n_steps_per_period;
     options.n_steps_per_period = std::max(planned, *settings_.min_steps_per_period);
   }
-  return solver::simulate(network_, params, inflow, options);
+  if (!settings_.warm_start) return solver::simulate(network_, params, inflow, options);
+  if (!options.n_steps_per_period)
+    planned = solver::plan_simulation(network_, params, inflow, options).n_steps_per_period;
+  std::shared_ptr<const solver::SimulationState> start;
+  {
+    std::lock_guard<std::mutex> lock(warm_mutex_);
+    const auto found = warm_states_.find(grid_key(params, options.n_steps_per_period.value_or(planned)));
+    if (found != warm_states_.end()) {
+      start = found->second.state;
+      found->second.last_use = ++warm_uses_;
+    }
+  }
+  options.warm_start = start.get();
+  options.keep_final_state = true;
+  solver::SimulationResult result = solver::simulate(network_, params, inflow, options);
+  // Filed under the grid it ran on (a CFL restart or the grid fallback may have changed it).
+  GridKey ran_on = {result.n_steps_per_period};
+  for (const solver::VesselResult& vessel : result.vessels) ran_on.push_back(vessel.n_points);
+  {
+    std::lock_guard<std::mutex> lock(warm_mutex_);
+    warm_states_[ran_on] = {std::make_shared<const solver::SimulationState>(std::move(*result.final_state)),
+                            ++warm_uses_};
+    if (warm_states_.size() > kMostWarmStates) {
+      const auto oldest = std::min_element(
+          warm_states_.begin(), warm_states_.end(),
+          [](const auto& a, const auto& b) { return a.second.last_use < b.second.last_use; });
+      warm_states_.erase(oldest);
+    }
+  }
+  result.final_state.reset();
+  return result;
 }
 
 std::vector<double> SolverModel::evaluate(const std::vector<double>& x) const {

@@ -6,6 +6,9 @@
 
 #include <array>
 #include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <toml.hpp>
@@ -34,10 +37,15 @@ class Model {
 // How a SolverModel runs the solver. With fixed periods and a fixed Δt the outputs are smooth
 // functions of the parameters (no jump where the periodicity test passes one period earlier or the
 // automatic time step changes), which a derivative-free optimiser and finite differences need.
+// With a warm start each run continues from the final state of the previous one (solver/simulation.h)
+// and goes on to periodicity: its outputs then depend on the previous run's parameters too, but by
+// no more than the periodicity tolerance, which a warm-started calibration tightens for that reason.
 struct SolverRunSettings {
   std::optional<int> fixed_periods;         // unset: run to periodicity (numerics tolerances)
   std::optional<int> min_steps_per_period;  // Δt from at least this many steps (more if CFL needs)
   solver::InitialState initial_state = solver::InitialState::kSteady;
+  bool warm_start = false;                      // continue from the previous run's final state
+  std::optional<double> periodicity_tolerance;  // overrides numerics.periodicity_tolerance
 };
 
 // The solver as a Model. Parameter j sets `keys[j]` of `base` (inference/parameter_keys.h); a key
@@ -54,8 +62,11 @@ class SolverModel : public Model {
 
   // The parameters at `x`, checked (an Error names the parameter file and the key).
   solver::SolverParameters parameters_at(const std::vector<double>& x) const;
-  // The whole run at `x`.
+  // The whole run at `x` (with settings().warm_start, from the previous run's final state, and it
+  // keeps its own for the next).
   solver::SimulationResult simulate_at(const std::vector<double>& x) const;
+  // Forgets the state that the next warm-started run would continue from.
+  void clear_warm_state();
   // The automatic steps per period at `x` (from the plan, no time stepping).
   int planned_steps_at(const std::vector<double>& x) const;
 
@@ -70,6 +81,7 @@ class SolverModel : public Model {
   solver::InflowWaveform inflow_for(const solver::SolverParameters& params) const;
 
   Network network_;
+  Network network_cm_;  // the same in cm, as solver::grid_points takes it
   solver::SolverParameters base_;
   std::filesystem::path params_file_;
   solver::InflowSamples inflow_;
@@ -77,6 +89,23 @@ class SolverModel : public Model {
   std::vector<ParameterKey> keys_;
   std::vector<OutputQuantity> outputs_;
   SolverRunSettings settings_;
+  // The grid of a run: steps per period, then the points of every vessel (on the default wavelength
+  // grid they depend on the wall stiffness, so a fit of k3 moves between a few grids).
+  using GridKey = std::vector<int>;
+  GridKey grid_key(const solver::SolverParameters& params, int n_steps_per_period) const;
+  // The final state of the last run on each grid, for the next warm start on that grid. Runs on several
+  // threads take turns to read and replace them; which state a run starts from then depends on their
+  // order.
+  // Only the kMostWarmStates grids used last keep theirs: each state is the size of the run's grid and
+  // tree histories, and a fit that wanders over many grids would otherwise hold one per grid.
+  static constexpr std::size_t kMostWarmStates = 4;
+  struct WarmState {
+    std::shared_ptr<const solver::SimulationState> state;
+    long last_use = 0;
+  };
+  mutable std::mutex warm_mutex_;
+  mutable std::map<GridKey, WarmState> warm_states_;
+  mutable long warm_uses_ = 0;
 };
 
 // A range of one parameter: a [[free]] entry of a targets file or a [[parameter]] of a ranges file.

@@ -1,6 +1,7 @@
 #include "solver/junction.h"
 
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "pipeline/error.h"
@@ -36,6 +37,15 @@ bool Junction::branch_area(Branch& b, double pressure, double rho, JunctionPress
   }
   b.area = a;
   return std::isfinite(a) && a > 0.0;
+}
+
+double Junction::pressure_guess() const {
+  return has_pressure_ ? pressure_ : std::numeric_limits<double>::quiet_NaN();
+}
+
+void Junction::set_pressure_guess(double pressure) {
+  has_pressure_ = std::isfinite(pressure);
+  pressure_ = has_pressure_ ? pressure : 0.0;
 }
 
 void Junction::solve(double dt, double rho, JunctionPressure continuity, double tolerance, int max_iterations,

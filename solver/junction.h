@@ -26,6 +26,10 @@ class Junction {
   int parent_id() const { return branches_.front().vessel->id; }
   // Newton iterations of the last solve (a run keeps the most in SimulationResult).
   int last_iterations() const { return last_iterations_; }
+  // The last converged pressure, Newton's first guess at the next step (dyn/cm^2; NaN before the
+  // first solve): a run continuing another (warm start) continues from its guess too.
+  double pressure_guess() const;
+  void set_pressure_guess(double pressure);
 
  private:
   struct Branch {

@@ -14,22 +14,34 @@
 namespace hepaflow::solver {
 namespace {
 
-void check_arguments(const std::vector<double>& z, double dt_s, double q_initial) {
+void check_arguments(const std::vector<double>& z, double dt_s, const std::vector<double>& past_flows) {
   const std::string item = "outlet convolution";
   require(!z.empty(), "", item, "the impulse response has no samples");
   require(std::isfinite(dt_s) && dt_s > 0.0, "", item, "time step must be positive");
-  require(std::isfinite(q_initial), "", item, "initial flow is not finite");
+  require(past_flows.size() + 1 == z.size(), "", item,
+          "the history holds " + std::to_string(past_flows.size()) + " past flows, the impulse response " +
+              std::to_string(z.size()) + " samples (it needs one fewer)");
+  for (std::size_t j = 0; j < past_flows.size(); ++j) {
+    require(std::isfinite(past_flows[j]), "", item, "past flow " + std::to_string(j) + " is not finite");
+  }
   for (std::size_t j = 0; j < z.size(); ++j) {
     require(std::isfinite(z[j]), "", item, "impulse-response sample " + std::to_string(j) + " is not finite");
   }
+}
+
+// A history of N−1 flows all equal to q (a steady past).
+std::vector<double> constant_history(const std::vector<double>& z, double q) {
+  require(std::isfinite(q), "", "outlet convolution", "initial flow is not finite");
+  return std::vector<double>(std::max<std::size_t>(z.size(), 1) - 1, q);
 }
 
 // The reference form: Δt·Σ_{j=1}^{N−1} z_j q_{n−j} summed afresh at every step over a ring of the
 // last N−1 flows, as the reference C code does.
 class NaiveConvolution final : public OutletConvolution {
  public:
-  NaiveConvolution(std::vector<double> z, double dt_s, double q_initial)
-      : z_(std::move(z)), dt_s_(dt_s), flows_(std::max<std::size_t>(z_.size(), 1) - 1, q_initial) {
+  // flows_[i] = q_{n−1−i}: the history reversed.
+  NaiveConvolution(std::vector<double> z, double dt_s, const std::vector<double>& past_flows)
+      : z_(std::move(z)), dt_s_(dt_s), flows_(past_flows.rbegin(), past_flows.rend()) {
     update();
   }
 
@@ -41,6 +53,13 @@ class NaiveConvolution final : public OutletConvolution {
     newest_ = newest_ == 0 ? flows_.size() - 1 : newest_ - 1;
     flows_[newest_] = q_n;
     update();
+  }
+
+  std::vector<double> past_flows() const override {
+    const std::size_t m = flows_.size();
+    std::vector<double> past(m);
+    for (std::size_t i = 0; i < m; ++i) past[i] = flows_[(newest_ + m - 1 - i) % m];
+    return past;
   }
 
  private:
@@ -73,7 +92,7 @@ class NaiveConvolution final : public OutletConvolution {
 // of the history except the current block's own samples, which are added directly.
 class PartitionedConvolution final : public OutletConvolution {
  public:
-  PartitionedConvolution(std::vector<double> z, double dt_s, double q_initial, int block_size)
+  PartitionedConvolution(std::vector<double> z, double dt_s, std::vector<double> past_flows, int block_size)
       : n_(z.size()),
         b_(static_cast<std::size_t>(block_size)),
         n_bins_(b_ + 1),
@@ -90,7 +109,8 @@ class PartitionedConvolution final : public OutletConvolution {
         acc_re_(n_bins_),
         acc_im_(n_bins_),
         time_(2 * b_),
-        spectrum_(n_bins_) {
+        spectrum_(n_bins_),
+        recent_(std::move(past_flows)) {
     for (std::size_t j = 1; j < std::min(b_, n_); ++j) direct_kernel_[j] = z[j];
     {
       std::lock_guard<std::mutex> lock(fftw_planner_mutex());
@@ -107,12 +127,18 @@ class PartitionedConvolution final : public OutletConvolution {
       fftw_execute(forward_);
       split(kernel_re_.data() + (d - 1) * n_bins_, kernel_im_.data() + (d - 1) * n_bins_);
     }
-    // Every past block holds q_initial.
-    std::fill(time_.begin(), time_.begin() + static_cast<std::ptrdiff_t>(b_), q_initial);
-    std::fill(time_.begin() + static_cast<std::ptrdiff_t>(b_), time_.end(), 0.0);
-    fftw_execute(forward_);
-    for (std::size_t slot = 0; slot < n_parts_; ++slot) {
-      split(fdl_re_.data() + slot * n_bins_, fdl_im_.data() + slot * n_bins_);
+    // Past block c − d (d = 1..P, ring slot d − 1) holds q_{n−dB}, …, q_{n−dB+B−1}. Its samples older
+    // than the history meet only kernel lags ≥ N, which are zero; they repeat the oldest flow, so that a
+    // constant history gives every block the same transform.
+    const auto m = static_cast<std::ptrdiff_t>(recent_.size());
+    for (std::size_t d = 1; d <= n_parts_; ++d) {
+      for (std::size_t i = 0; i < b_; ++i) {
+        const std::ptrdiff_t idx = m - static_cast<std::ptrdiff_t>(d * b_ - i);
+        time_[i] = m == 0 ? 0.0 : recent_[static_cast<std::size_t>(std::max<std::ptrdiff_t>(idx, 0))];
+      }
+      std::fill(time_.begin() + static_cast<std::ptrdiff_t>(b_), time_.end(), 0.0);
+      fftw_execute(forward_);
+      split(fdl_re_.data() + (d - 1) * n_bins_, fdl_im_.data() + (d - 1) * n_bins_);
     }
     start_block();
   }
@@ -129,6 +155,10 @@ class PartitionedConvolution final : public OutletConvolution {
   double instantaneous_coefficient() const override { return dt_s_ * z0_; }
 
   void push(double q_n) override {
+    if (!recent_.empty()) {
+      recent_[oldest_] = q_n;
+      oldest_ = oldest_ + 1 == recent_.size() ? 0 : oldest_ + 1;
+    }
     block_[filled_++] = q_n;
     if (filled_ == b_) {
       finish_block();
@@ -147,6 +177,12 @@ class PartitionedConvolution final : public OutletConvolution {
     }
     for (; j <= m; ++j) s0 += direct_kernel_[j] * block_[m - j];
     history_ = dt_s_ * (past_[m] + ((s0 + s1) + (s2 + s3)));
+  }
+
+  std::vector<double> past_flows() const override {
+    std::vector<double> past(recent_.size());
+    for (std::size_t i = 0; i < past.size(); ++i) past[i] = recent_[(oldest_ + i) % recent_.size()];
+    return past;
   }
 
  private:
@@ -212,6 +248,10 @@ class PartitionedConvolution final : public OutletConvolution {
   fftw_plan forward_ = nullptr;
   fftw_plan backward_ = nullptr;
   double history_ = 0.0;
+  // The last N−1 flows in time order from recent_[oldest_] (a ring): only for past_flows(), since the
+  // delay line keeps them as transforms of blocks.
+  std::vector<double> recent_;
+  std::size_t oldest_ = 0;
 };
 
 int default_block_size(std::size_t n) {
@@ -225,18 +265,30 @@ int default_block_size(std::size_t n) {
 }  // namespace
 
 std::unique_ptr<OutletConvolution> make_naive_convolution(std::vector<double> z, double dt_s,
+                                                          std::vector<double> past_flows) {
+  check_arguments(z, dt_s, past_flows);
+  return std::make_unique<NaiveConvolution>(std::move(z), dt_s, past_flows);
+}
+
+std::unique_ptr<OutletConvolution> make_fast_convolution(std::vector<double> z, double dt_s,
+                                                         std::vector<double> past_flows, int block_size) {
+  check_arguments(z, dt_s, past_flows);
+  if (block_size == 0) block_size = default_block_size(z.size());
+  require(block_size >= 2 && (block_size & (block_size - 1)) == 0, "", "outlet convolution",
+          "block size must be a power of two >= 2, got " + std::to_string(block_size));
+  return std::make_unique<PartitionedConvolution>(std::move(z), dt_s, std::move(past_flows), block_size);
+}
+
+std::unique_ptr<OutletConvolution> make_naive_convolution(std::vector<double> z, double dt_s,
                                                           double q_initial) {
-  check_arguments(z, dt_s, q_initial);
-  return std::make_unique<NaiveConvolution>(std::move(z), dt_s, q_initial);
+  std::vector<double> past = constant_history(z, q_initial);
+  return make_naive_convolution(std::move(z), dt_s, std::move(past));
 }
 
 std::unique_ptr<OutletConvolution> make_fast_convolution(std::vector<double> z, double dt_s, double q_initial,
                                                          int block_size) {
-  check_arguments(z, dt_s, q_initial);
-  if (block_size == 0) block_size = default_block_size(z.size());
-  require(block_size >= 2 && (block_size & (block_size - 1)) == 0, "", "outlet convolution",
-          "block size must be a power of two >= 2, got " + std::to_string(block_size));
-  return std::make_unique<PartitionedConvolution>(std::move(z), dt_s, q_initial, block_size);
+  std::vector<double> past = constant_history(z, q_initial);
+  return make_fast_convolution(std::move(z), dt_s, std::move(past), block_size);
 }
 
 std::unique_ptr<OutletConvolution> make_fast_convolution(std::vector<double> z, double dt_s,

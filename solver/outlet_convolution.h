@@ -20,6 +20,9 @@ class OutletConvolution {
   virtual double instantaneous_coefficient() const = 0;
   // Appends q_n once step n is solved; the history moves one step.
   virtual void push(double q_n) = 0;
+  // The N−1 past flows q_{n−N+1}, …, q_{n−1} (oldest first) that the coming step's history sums: the
+  // whole state of the convolution, so that a run can continue from it (solver/simulation.h, warm start).
+  virtual std::vector<double> past_flows() const = 0;
 };
 
 // `z` are the N impulse-response samples, `dt_s` the time step (N·dt = T), `q_initial` the flow
@@ -41,5 +44,12 @@ std::unique_ptr<OutletConvolution> make_fast_convolution(std::vector<double> z, 
 // which balances the first two; otherwise it must be a power of two ≥ 2.
 std::unique_ptr<OutletConvolution> make_fast_convolution(std::vector<double> z, double dt_s, double q_initial,
                                                          int block_size);
+
+// Both forms continuing from a history: `past_flows` as past_flows() gives it (N−1 flows, oldest
+// first). A constant history q is the same as q_initial = q.
+std::unique_ptr<OutletConvolution> make_naive_convolution(std::vector<double> z, double dt_s,
+                                                          std::vector<double> past_flows);
+std::unique_ptr<OutletConvolution> make_fast_convolution(std::vector<double> z, double dt_s,
+                                                         std::vector<double> past_flows, int block_size = 0);
 
 }  // namespace hepaflow::solver

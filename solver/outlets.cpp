@@ -2,6 +2,8 @@
 
 #include <numeric>
 
+#include "pipeline/error.h"
+
 namespace hepaflow::solver {
 
 StructuredTreeParameters structured_tree_of(const OutletParameters& p, const SolverParameters& all,
@@ -77,6 +79,25 @@ void Outlet::reset(double q) {
     case OutletKind::kStructuredTree:
       convolution_ = naive_ ? make_naive_convolution(z_, dt_, q) : make_fast_convolution(z_, dt_, q);
       return;
+  }
+}
+
+OutletState Outlet::state() const {
+  OutletState s;
+  s.kind = kind_;
+  s.p_c = p_c_;
+  s.q_last = q_last_;
+  if (kind_ == OutletKind::kStructuredTree) s.past_flows = convolution_->past_flows();
+  return s;
+}
+
+void Outlet::restore(const OutletState& s) {
+  if (s.kind != kind_) throw InternalError("an outlet state of another kind of outlet");
+  p_c_ = s.p_c;
+  q_last_ = s.q_last;
+  if (kind_ == OutletKind::kStructuredTree) {
+    convolution_ =
+        naive_ ? make_naive_convolution(z_, dt_, s.past_flows) : make_fast_convolution(z_, dt_, s.past_flows);
   }
 }
 

@@ -26,6 +26,14 @@ StructuredTreeParameters structured_tree_of(const OutletParameters& params, cons
 double outlet_steady_resistance(const OutletParameters& params, const SolverParameters& all, double r_out_cm);
 double outlet_reference_pressure(const OutletParameters& params, const SolverParameters& all);
 
+// What an outlet carries from one step to the next: the RCR capacitor's pressure (dyn/cm^2) and last
+// flow, or the structured tree's past flows (OutletConvolution::past_flows); nothing for a resistance.
+struct OutletState {
+  OutletKind kind = OutletKind::kResistance;
+  double p_c = 0.0, q_last = 0.0;
+  std::vector<double> past_flows;
+};
+
 class Outlet {
  public:
   // `dt_s` and `n_steps_per_period` are the solver's; `r_out_cm` the terminal's outlet radius (the
@@ -39,6 +47,14 @@ class Outlet {
   void commit(double q);
   // Restarts the outlet's history as if `q` had flowed for all past steps (steady state at q).
   void reset(double q);
+  // The state after the last committed step, and continuing from one (of the same kind and, for a
+  // structured tree, as many past flows as its impulse response has samples less one).
+  OutletState state() const;
+  void restore(const OutletState& state);
+  // The RCR capacitor's pressure in the steady state of flow q, dyn/cm^2 (0 for other kinds).
+  double steady_capacitor_pressure(double q) const {
+    return kind_ == OutletKind::kRcr ? p_ref_ + r2_ * q : 0.0;
+  }
   // The steady resistance (p − p_ref)/q at zero frequency, dyn·s/cm^5.
   double steady_resistance() const { return steady_resistance_; }
   // The pressure at which this outlet's flow is zero, dyn/cm^2.

@@ -476,8 +476,12 @@ class Run {
     set_initial_state(initial, steady);
     build_junctions();
     allocate_result();
+    if (options_.warm_start || options_.keep_final_state)
+      steady_ = steady ? initial : steady_state(network_, vessels_, params_, inflow_.mean());
+    if (options_.warm_start) warm_start(*options_.warm_start);
     result_.timings.setup_s = seconds_since(start);
     run_to_periodicity();
+    if (options_.keep_final_state) result_.final_state = final_state();
     result_.wall_time_s = seconds_since(start);
     return std::move(result_);
   }
@@ -536,6 +540,152 @@ class Run {
       junctions_.emplace_back(&vessels_[static_cast<std::size_t>(vessel.id)], std::move(daughters));
       junction_vessel_.push_back(static_cast<std::size_t>(vessel.id));
     }
+  }
+
+  // Continues from `state` where it belongs to this run's grid; otherwise records why not and keeps
+  // the initial state.
+  void warm_start(const SimulationState& state) {
+    std::string mismatch = grid_mismatch(state);
+    std::vector<std::vector<double>> areas;
+    if (mismatch.empty()) mismatch = areas_of_pressures(state, areas);
+    if (!mismatch.empty()) {
+      result_.warm_start = "ignored: " + mismatch;
+      return;
+    }
+    for (std::size_t k = 0; k < vessels_.size(); ++k) {
+      VesselModel& v = vessels_[k];
+      v.area = v.area_next = areas[k];
+      v.flow = v.flow_next = flows_of_state(state, k);
+    }
+    for (std::size_t o = 0; o < state.outlet_vessels.size(); ++o) {
+      const auto k = static_cast<std::size_t>(state.outlet_vessels[o]);
+      OutletState outlet = state.outlets[o];
+      const double q_shift = steady_.flow[k] - state.steady_flow[k];
+      for (double& q : outlet.past_flows) q += q_shift;
+      outlet.q_last += q_shift;
+      outlet.p_c +=
+          outlets_[k]->steady_capacitor_pressure(steady_.flow[k]) - state.steady_capacitor_pressure[o];
+      outlets_[k]->restore(outlet);
+    }
+    for (std::size_t i = 0; i < junctions_.size(); ++i)
+      junctions_[i].set_pressure_guess(state.junction_pressure[i]);
+    step_idx_ = state.step_idx;
+    result_.warm_start = "warm";
+  }
+
+  // The steady pressure at point j of a vessel, interpolated between the steady pressures of its ends
+  // as set_initial_state does.
+  static double steady_pressure_at(const VesselModel& v, std::size_t j, double p_prox, double p_dist) {
+    const double w = static_cast<double>(j) / (v.n_points - 1);
+    return (1.0 - w) * p_prox + w * p_dist;
+  }
+
+  // The state's flows of vessel k, moved from its run's steady flow to this run's.
+  std::vector<double> flows_of_state(const SimulationState& state, std::size_t k) const {
+    std::vector<double> flow = state.flow[k];
+    for (double& q : flow) q += steady_.flow[k] - state.steady_flow[k];
+    return flow;
+  }
+
+  // The state's pressures moved from its run's steady state to this run's, and their areas under this
+  // run's wall law; "" or the first point without one.
+  std::string areas_of_pressures(const SimulationState& state,
+                                 std::vector<std::vector<double>>& areas) const {
+    areas.resize(vessels_.size());
+    for (std::size_t k = 0; k < vessels_.size(); ++k) {
+      const VesselModel& v = vessels_[k];
+      areas[k].resize(state.pressure[k].size());
+      for (std::size_t j = 0; j < areas[k].size(); ++j) {
+        const double p = state.pressure[k][j] -
+                         steady_pressure_at(v, j, state.steady_p_prox[k], state.steady_p_dist[k]) +
+                         steady_pressure_at(v, j, steady_.p_prox[k], steady_.p_dist[k]);
+        areas[k][j] = law_area(v.law, v.f[j], v.s0[j], v.p0, p);
+        if (!(areas[k][j] > 0.0)) {
+          return "the state's pressure " + format("%.4g mmHg", p / kDynPerCm2PerMmHg) + " at point " +
+                 std::to_string(j) + " of vessel " + std::to_string(v.id) +
+                 " has no area under this run's wall law";
+        }
+      }
+    }
+    return {};
+  }
+
+  // "" when `state` fits this run's grid, else what differs.
+  std::string grid_mismatch(const SimulationState& state) const {
+    if (state.n_points.size() != vessels_.size() || state.pressure.size() != vessels_.size() ||
+        state.flow.size() != vessels_.size()) {
+      return "the state has " + std::to_string(state.n_points.size()) + " vessels, the network " +
+             std::to_string(vessels_.size());
+    }
+    for (std::size_t k = 0; k < vessels_.size(); ++k) {
+      const auto n = static_cast<std::size_t>(vessels_[k].n_points);
+      if (static_cast<std::size_t>(state.n_points[k]) != n || state.pressure[k].size() != n ||
+          state.flow[k].size() != n) {
+        return "vessel " + std::to_string(vessels_[k].id) + " has " + std::to_string(n) +
+               " grid points, the state " + std::to_string(state.n_points[k]);
+      }
+    }
+    if (state.n_steps_per_period != plan_.n_steps_per_period || std::abs(state.dt_s - dt_) > 1e-12 * dt_) {
+      return "the state has " + std::to_string(state.n_steps_per_period) +
+             " steps per period (dt = " + format("%.6g", state.dt_s) + " s), the run " +
+             std::to_string(plan_.n_steps_per_period) + " (dt = " + format("%.6g", dt_) + " s)";
+    }
+    if (state.outlet_vessels != outlet_vessel_ids() || state.outlets.size() != state.outlet_vessels.size()) {
+      return "the state's outlets are not at the network's terminals";
+    }
+    for (std::size_t o = 0; o < state.outlets.size(); ++o) {
+      const Outlet& outlet = *outlets_[static_cast<std::size_t>(state.outlet_vessels[o])];
+      const OutletState& saved = state.outlets[o];
+      const std::size_t n_past = outlet.kind() == OutletKind::kStructuredTree
+                                     ? static_cast<std::size_t>(plan_.n_steps_per_period) - 1
+                                     : 0;
+      if (saved.kind != outlet.kind() || saved.past_flows.size() != n_past) {
+        return "the outlet of vessel " + std::to_string(state.outlet_vessels[o]) + " is of another kind";
+      }
+    }
+    if (state.junction_pressure.size() != junctions_.size())
+      return "the state's junctions are not the network's";
+    if (state.steady_flow.size() != vessels_.size() || state.steady_p_prox.size() != vessels_.size() ||
+        state.steady_p_dist.size() != vessels_.size() ||
+        state.steady_capacitor_pressure.size() != state.outlets.size()) {
+      return "the state has no steady state of its own";
+    }
+    return {};
+  }
+
+  std::vector<int> outlet_vessel_ids() const {
+    std::vector<int> ids;
+    for (std::size_t k = 0; k < outlets_.size(); ++k) {
+      if (outlets_[k]) ids.push_back(vessels_[k].id);
+    }
+    return ids;
+  }
+
+  SimulationState final_state() const {
+    SimulationState state;
+    state.n_steps_per_period = plan_.n_steps_per_period;
+    state.dt_s = dt_;
+    for (const VesselModel& v : vessels_) {
+      state.n_points.push_back(v.n_points);
+      std::vector<double> pressure(v.area.size());
+      for (std::size_t j = 0; j < pressure.size(); ++j)
+        pressure[j] = v.pressure(static_cast<int>(j), v.area[j]);
+      state.pressure.push_back(std::move(pressure));
+      state.flow.push_back(v.flow);
+    }
+    state.steady_flow = steady_.flow;
+    state.steady_p_prox = steady_.p_prox;
+    state.steady_p_dist = steady_.p_dist;
+    state.outlet_vessels = outlet_vessel_ids();
+    for (int id : state.outlet_vessels) {
+      const Outlet& outlet = *outlets_[static_cast<std::size_t>(id)];
+      state.outlets.push_back(outlet.state());
+      state.steady_capacitor_pressure.push_back(
+          outlet.steady_capacitor_pressure(steady_.flow[static_cast<std::size_t>(id)]));
+    }
+    for (const Junction& junction : junctions_) state.junction_pressure.push_back(junction.pressure_guess());
+    state.step_idx = step_idx_;
+    return state;
   }
 
   void allocate_result() {
@@ -770,6 +920,7 @@ class Run {
   long step_idx_ = 0;                         // steps since t = 0
   std::vector<double> previous_inlet_p_;      // the root's inlet pressure over the previous period
   std::vector<double> volume_at_start_;       // per vessel, at the start of the period, cm^3
+  SteadyState steady_;  // of the mean inflow: where a warm start moves the state's deviations to
   SimulationResult result_;
 };
 

@@ -13,6 +13,7 @@
 
 #include "graph/network.h"
 #include "solver/inflow.h"
+#include "solver/outlets.h"
 #include "solver/parameters.h"
 
 namespace hepaflow::solver {
@@ -22,12 +23,46 @@ enum class InitialState {
   kSteady,  // the steady flow of the mean inflow through the network's resistances (faster to periodic)
 };
 
+// The whole state of a run at the end of its last step, from which another run can continue (warm
+// start): per vessel p and q at every grid point, each outlet's state (RCR capacitor,
+// structured-tree past flows), each junction's last pressure, and the clock. A run is a whole number of
+// periods, so the state is always at the start of an inflow period (phase 0); the clock only keeps the
+// inflow's sampling times those of one continuous run. Its size is that of the grid and the outlets'
+// histories (N−1 flows per structured tree), not of the recorded series.
+struct SimulationState {
+  // The grid it belongs to: a run continues from it only on the same one (see SimulationOptions).
+  int n_steps_per_period = 0;
+  double dt_s = 0.0;
+  std::vector<int> n_points;  // per vessel
+  // Per vessel, per grid point: p (dyn/cm^2) and q (cm^3/s). Pressure, not area: the continuing run
+  // takes its areas from its own wall law, so a change of stiffness between the runs is no jump of
+  // the pressure (which would start a transient many pulses large).
+  std::vector<std::vector<double>> pressure, flow;
+  // The steady state of the mean inflow for the state's parameters (flow per vessel, pressure at its
+  // ends, the outlets' capacitor pressures). A run of other parameters continues from the state's
+  // deviations from it, added to its own steady state: the mean, which its resistances fix, is then
+  // right from the start, and only the pulsatile part is carried over.
+  std::vector<double> steady_flow, steady_p_prox, steady_p_dist;
+  std::vector<double> steady_capacitor_pressure;  // per outlet, dyn/cm^2 (RCR; 0 otherwise)
+  std::vector<int> outlet_vessels;                // ids of the vessels with an outlet, ascending
+  std::vector<OutletState> outlets;               // in the order of outlet_vessels
+  std::vector<double> junction_pressure;          // per junction (parents in id order), dyn/cm^2
+  long step_idx = 0;                              // steps since t = 0 of the first run of the chain
+};
+
 struct SimulationOptions {
-  InitialState initial_state = InitialState::kSteady;  // state at t = 0
-  std::optional<int> fixed_periods;                    // run exactly this many periods, no periodicity test
-  std::optional<int> n_steps_per_period;               // override the automatic T/Δt (must satisfy CFL)
-  bool naive_convolution = false;                      // structured trees: the O(N)-per-step reference form
-  bool record_point_means = true;                      // mean p, q, WSS at every grid point (for results.vtp)
+  InitialState initial_state = InitialState::kSteady;  // state at t = 0 (without a usable warm start)
+  // Warm start: continue from the final state of an earlier run (SimulationResult::final_state),
+  // typically of other parameter values, instead of `initial_state`. Used only on the same grid: the
+  // same vessels with the same point counts, the same steps per period and Δt, the same outlet kinds.
+  // Otherwise it is ignored, the run starts from `initial_state`, and SimulationResult::warm_start
+  // says why (a CFL restart or the grid fallback changes the grid, so these can always happen).
+  const SimulationState* warm_start = nullptr;
+  bool keep_final_state = false;          // fill SimulationResult::final_state
+  std::optional<int> fixed_periods;       // run exactly this many periods, no periodicity test
+  std::optional<int> n_steps_per_period;  // override the automatic T/Δt (must satisfy CFL)
+  bool naive_convolution = false;         // structured trees: the O(N)-per-step reference form
+  bool record_point_means = true;         // mean p, q, WSS at every grid point (for results.vtp)
   // The recorded time series keep every k-th step, k the smallest giving at most this many samples
   // per period: memory then grows with the network, not with the number of steps.
   int max_samples_per_period = 2048;
@@ -113,6 +148,10 @@ struct SimulationResult {
   std::vector<int> max_junction_iterations;      // per vessel with children: the most Newton iterations
   SimulationTimings timings;
   double wall_time_s = 0.0;
+  // How the run started: "" without a warm start, "warm" when it continued from one, otherwise the
+  // reason it was ignored ("ignored: ...").
+  std::string warm_start;
+  std::optional<SimulationState> final_state;  // with SimulationOptions::keep_final_state
 };
 
 // The grid points of a vessel (lengths in cm): grid = wavelength gives Δx ≤ c0·T/(K·m) (c0 the

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 
 #include "inference/calibrate.h"
 #include "pipeline/csv.h"
@@ -127,6 +128,100 @@ TEST_F(Fixture, RecoversTwoParametersToOnePercentFromAPerturbedStart) {
   // The mean pressure rises with lrr (longer segments, more resistance, Poiseuille): the sign of a
   // physical sensitivity, not one the code chose.
   EXPECT_GT(result.jacobian[0][0], 0.0);
+}
+
+// The same recovery from waveforms alone: the root's inlet pressure and a daughter's distal flow over
+// the period, as CSV files written from the solver's own series (t = 0 at the start of the inflow
+// period), each resampled at 16 points.
+TEST_F(Fixture, RecoversTwoParametersFromWaveformsToOnePercent) {
+  const Network network = three_vessel_tree();
+  const fs::path inflow_file = "sample_data/inflow/hlhs_portal_vein.csv";
+  solver::SolverParameters truth = params;
+  truth.outlet.tree.lrr = kTrueLrr;
+  truth.wall.k3_g_per_cm_s2 = kTrueK3;
+  const solver::SimulationResult measured =
+      solver::simulate(network, truth, solver::read_inflow(inflow_file, truth.flow.period_s));
+  auto write_waveform = [&](const fs::path& file, const std::vector<double>& y, const char* column,
+                            double scale) {
+    std::ofstream out(file);
+    out << "# from the solver at the true parameters\nt_s," << column << "\n";
+    for (std::size_t k = 0; k <= y.size(); ++k) {  // the last row is t = T, the period's end
+      out << std::setprecision(17) << static_cast<double>(k) * measured.sample_dt_s << ","
+          << y[k % y.size()] * scale << "\n";
+    }
+  };
+  const std::vector<double>& p_inlet = measured.vessels[0].series[0].p;
+  write_waveform(dir / "inlet_p.csv", p_inlet, "p_mmHg", 1.0 / solver::kDynPerCm2PerMmHg);
+  write_waveform(dir / "daughter_q.csv", measured.vessels[1].series[2].q, "q_ml_s", 1.0);
+  const auto [p_lo, p_hi] = std::minmax_element(p_inlet.begin(), p_inlet.end());
+  const double pulse_mmHg = (*p_hi - *p_lo) / solver::kDynPerCm2PerMmHg;
+  std::ofstream targets(dir / "targets.toml");
+  targets << "[[target]]\nvessel = 0\nlocation = \"prox\"\nwaveform = \"inlet_p.csv\"\npoints = 16\nsd = "
+          << 0.01 * pulse_mmHg << "\n\n"
+          << "[[target]]\nvessel = 1\nlocation = \"dist\"\nwaveform = \"daughter_q.csv\"\npoints = 16\nsd = "
+             "0.01\n\n"
+          << "[[free]]\nkey = \"outlet.lrr\"\nmin = 20\nmax = 100\n\n"
+          << "[[free]]\nkey = \"wall.k3_g_per_cm_s2\"\nmin = 1e5\nmax = 2e6\n";
+  targets.close();
+  solver::SolverParameters start = params;
+  start.outlet.tree.lrr = 1.6 * kTrueLrr;
+  start.wall.k3_g_per_cm_s2 = 0.6 * kTrueK3;
+  solver::write_parameters(dir / "start.toml", start, {"test start"});
+  write_network(dir / "network.json", network);
+
+  CalibrateOptions options;
+  options.network = dir / "network.json";
+  options.params = dir / "start.toml";
+  options.inflow = inflow_file;
+  options.targets = dir / "targets.toml";
+  options.output = dir / "out";
+  const CalibrationResult result = calibrate(options);
+  const solver::SolverParameters fitted = solver::read_parameters(options.output / "params.toml");
+  // 1 %: the brief's tolerance, as above.
+  EXPECT_NEAR(fitted.outlet.tree.lrr / kTrueLrr, 1.0, 0.01);
+  EXPECT_NEAR(fitted.wall.k3_g_per_cm_s2 / kTrueK3, 1.0, 0.01);
+  EXPECT_LT(result.chi2_fit, 1e-2 * result.chi2_start);
+  // Every resampled point is one residual, with its phase.
+  std::ifstream residuals(options.output / "residuals.csv");
+  std::vector<std::string> rows;
+  for (std::string line; std::getline(residuals, line);) {
+    if (!line.empty() && line[0] != '#') rows.push_back(line);
+  }
+  ASSERT_EQ(rows.size(), 1u + 32u);  // the header, then 16 points of each waveform
+  EXPECT_EQ(rows[5].substr(rows[5].rfind(',')), ",0.25") << rows[5];  // point 4 of 16
+  EXPECT_NE(rows[5].find(",p_waveform_mmHg,"), std::string::npos) << rows[5];
+  std::printf(
+      "calibrate (waveforms): lrr %.6g, k3 %.6g, chi2 %.3g -> %.3g in %zu runs, %.2f periods per run\n",
+      fitted.outlet.tree.lrr, fitted.wall.k3_g_per_cm_s2, result.chi2_start, result.chi2_fit,
+      result.history.size(), static_cast<double>(result.total_periods) / result.n_runs);
+}
+
+TEST_F(Fixture, BadWaveformFilesNameTheFileAndTheRow) {
+  const std::string free = "[[free]]\nkey = \"outlet.lrr\"\nmin = 20\nmax = 100\n";
+  const fs::path targets = dir / "targets.toml";
+  std::ofstream(targets) << free
+                         << "[[target]]\nvessel = 0\nlocation = \"mid\"\nwaveform = \"w.csv\"\nsd = 0.5\n";
+  auto expect_error = [&](const std::string& csv, const std::string& item) {
+    std::ofstream(dir / "w.csv") << csv;
+    try {
+      read_targets(targets, 0.6);
+      FAIL() << "accepted: " << csv;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.file(), dir / "w.csv") << e.what();
+      EXPECT_EQ(e.item().rfind(item, 0), 0u) << e.what();
+    }
+  };
+  expect_error("t_s,p_mmHg\n0,10\n0.3,12\n0.3,11\n0.6,10\n", "row 3");  // t does not increase
+  expect_error("t_s,p_mmHg\n0,10\n0.3,12\n0.5,10\n", "row 3");          // ends before T = 0.6 s
+  expect_error("t_s,p_mmHg\n0.1,10\n0.3,12\n0.6,10\n", "row 1");        // starts after t = 0
+  expect_error("t_s,pressure\n0,10\n0.6,10\n", "header");               // no p_mmHg or q_ml_s
+  expect_error("t_s,p_mmHg\n0,10\n0.3,abc\n0.6,10\n", "line");          // read_csv: not a number
+  // A good file: 20 points by default, the targets file's vessel, location and sd.
+  std::ofstream(dir / "w.csv") << "t_s,q_ml_s\n0,1\n0.3,3\n0.6,1\n";
+  const TargetsFile good = read_targets(targets, 0.6);
+  ASSERT_EQ(good.targets.size(), 20u);
+  EXPECT_EQ(good.targets[5].waveform->signal, WaveformSignal::kFlow);
+  EXPECT_DOUBLE_EQ(good.targets[5].value, 2.0);  // phase 0.25: t = 0.15 s, halfway from 1 to 3
 }
 
 TEST_F(Fixture, BadTargetsFilesNameTheFileAndTheEntry) {

@@ -15,3 +15,4 @@ hepaflow_add_test(test_solver_grid SOURCES test_solver_grid.cpp LINKS hepaflow_s
 hepaflow_add_test(test_solver_mass_balance SOURCES test_solver_mass_balance.cpp LINKS hepaflow_solver
                   LABELS solver)
 hepaflow_add_test(test_pvd_series SOURCES test_pvd_series.cpp LINKS hepaflow_solver VTK::IOXMLParser LABELS solver)
+hepaflow_add_test(test_solver_warm_start SOURCES test_solver_warm_start.cpp LINKS hepaflow_solver LABELS solver)
