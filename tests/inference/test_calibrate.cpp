@@ -25,17 +25,7 @@ namespace hepaflow::inference {
 namespace {
 
 namespace fs = std::filesystem;
-using solver::testing::make_vessel;
-
-// A 3-vessel portal-vein-like tree (cm): a root and two daughters, Murray-like radii.
-Network three_vessel_tree() {
-  Network n;
-  n.name = "three_vessel_tree";
-  n.length_unit = LengthUnit::kCentimetre;
-  n.vessels = {make_vessel(0, std::nullopt, {1, 2}, 4.0, 0.40, 0.38),
-               make_vessel(1, 0, {}, 3.0, 0.32, 0.30, 4.0), make_vessel(2, 0, {}, 2.5, 0.27, 0.25, 4.0)};
-  return n;
-}
+using solver::testing::three_vessel_tree;
 
 constexpr double kTrueLrr = 42.0;  // outlet.lrr
 constexpr double kTrueK3 = 4.0e5;  // wall.k3_g_per_cm_s2, g/(cm s^2)

@@ -34,6 +34,16 @@ inline Network single_vessel(double length_cm, double radius_in_cm, double radiu
   return n;
 }
 
+// A 3-vessel portal-vein-like tree: a root and two daughters with Murray-like radii.
+inline Network three_vessel_tree() {
+  Network n;
+  n.name = "three_vessel_tree";
+  n.length_unit = LengthUnit::kCentimetre;
+  n.vessels = {make_vessel(0, std::nullopt, {1, 2}, 4.0, 0.40, 0.38),
+               make_vessel(1, 0, {}, 3.0, 0.32, 0.30, 4.0), make_vessel(2, 0, {}, 2.5, 0.27, 0.25, 4.0)};
+  return n;
+}
+
 // Parameters with a sqrt_area wall of c0 = `c0_cm_per_s` for radius `r_cm` (f = 2ρc0²).
 inline SolverParameters sqrt_area_parameters(double c0_cm_per_s, double r_cm, double period_s) {
   SolverParameters p;

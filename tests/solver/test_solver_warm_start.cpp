@@ -22,17 +22,7 @@
 namespace hepaflow::solver {
 namespace {
 
-using testing::make_vessel;
-
-// A 3-vessel portal-vein-like tree (cm) with structured-tree outlets (the HLHS portal vein's set).
-Network three_vessel_tree() {
-  Network n;
-  n.name = "three_vessel_tree";
-  n.length_unit = LengthUnit::kCentimetre;
-  n.vessels = {make_vessel(0, std::nullopt, {1, 2}, 4.0, 0.40, 0.38),
-               make_vessel(1, 0, {}, 3.0, 0.32, 0.30, 4.0), make_vessel(2, 0, {}, 2.5, 0.27, 0.25, 4.0)};
-  return n;
-}
+using testing::three_vessel_tree;
 
 class SolverWarmStart : public ::testing::Test {
  protected:
