@@ -44,6 +44,24 @@ struct Fixture : ::testing::Test {
   solver::SolverParameters params;
 };
 
+// A calibration of `dir`/targets.toml from a perturbed start (lrr 60 % high, k3 40 % low), into
+// `dir`/out.
+CalibrateOptions calibration_options(const fs::path& dir, const Network& network,
+                                     const solver::SolverParameters& params, const fs::path& inflow_file) {
+  solver::SolverParameters start = params;
+  start.outlet.tree.lrr = 1.6 * kTrueLrr;
+  start.wall.k3_g_per_cm_s2 = 0.6 * kTrueK3;
+  solver::write_parameters(dir / "start.toml", start, {"test start"});
+  write_network(dir / "network.json", network);
+  CalibrateOptions options;
+  options.network = dir / "network.json";
+  options.params = dir / "start.toml";
+  options.inflow = inflow_file;
+  options.targets = dir / "targets.toml";
+  options.output = dir / "out";
+  return options;
+}
+
 TEST_F(Fixture, RecoversTwoParametersToOnePercentFromAPerturbedStart) {
   const Network network = three_vessel_tree();
   const fs::path inflow_file = "sample_data/inflow/hlhs_portal_vein.csv";
@@ -76,19 +94,7 @@ TEST_F(Fixture, RecoversTwoParametersToOnePercentFromAPerturbedStart) {
           << "[[free]]\nkey = \"wall.k3_g_per_cm_s2\"\nmin = 1e5\nmax = 2e6\nscale = \"log\"\n";
   targets.close();
 
-  // The start: lrr 60 % high, k3 40 % low.
-  solver::SolverParameters start = params;
-  start.outlet.tree.lrr = 1.6 * kTrueLrr;
-  start.wall.k3_g_per_cm_s2 = 0.6 * kTrueK3;
-  solver::write_parameters(dir / "start.toml", start, {"test start"});
-  write_network(dir / "network.json", network);
-
-  CalibrateOptions options;
-  options.network = dir / "network.json";
-  options.params = dir / "start.toml";
-  options.inflow = inflow_file;
-  options.targets = dir / "targets.toml";
-  options.output = dir / "out";
+  const CalibrateOptions options = calibration_options(dir, network, params, inflow_file);
   const CalibrationResult result = calibrate(options);
 
   // The calibrated file is a parameter file that `solve` reads, holding the recovered values. 1 %: the
@@ -153,18 +159,7 @@ TEST_F(Fixture, RecoversTwoParametersFromWaveformsToOnePercent) {
           << "[[free]]\nkey = \"outlet.lrr\"\nmin = 20\nmax = 100\n\n"
           << "[[free]]\nkey = \"wall.k3_g_per_cm_s2\"\nmin = 1e5\nmax = 2e6\n";
   targets.close();
-  solver::SolverParameters start = params;
-  start.outlet.tree.lrr = 1.6 * kTrueLrr;
-  start.wall.k3_g_per_cm_s2 = 0.6 * kTrueK3;
-  solver::write_parameters(dir / "start.toml", start, {"test start"});
-  write_network(dir / "network.json", network);
-
-  CalibrateOptions options;
-  options.network = dir / "network.json";
-  options.params = dir / "start.toml";
-  options.inflow = inflow_file;
-  options.targets = dir / "targets.toml";
-  options.output = dir / "out";
+  const CalibrateOptions options = calibration_options(dir, network, params, inflow_file);
   const CalibrationResult result = calibrate(options);
   const solver::SolverParameters fitted = solver::read_parameters(options.output / "params.toml");
   // 1 %: the brief's tolerance, as above.
