@@ -6,8 +6,11 @@
 // printing for each run the CPU time, periods, steps per period and grid points, and its difference
 // from the reference: the RMS over the last period of p and q at the proximal, mid and distal point of
 // every vessel, relative to the range (max − min) of the reference signal there, and for p also
-// relative to its mean. The worst point of the network is printed.
-// Run: build/bench/bench_solver_accuracy [sample_data] [--reference 40] [--grid K:m[:min_points[:Z]] ...]
+// relative to its mean. The worst point of the network is printed, with the part of its difference
+// that is a shift of the period's mean (on the phantom portal vein nearly all of it: the shortest
+// vessels' ends, see docs/stages.md).
+// Run: build/bench/bench_solver_accuracy [sample_data] [--reference 40] [--grid K:m[:min_points[:Z[:cfl]]]
+// ...]
 //      [--periodicity-tolerance 1e-3] [--case portal]
 #include <algorithm>
 #include <cmath>
@@ -41,14 +44,15 @@ double sample_at(const std::vector<double>& series, double sample_dt_s, double t
 }
 
 struct Difference {
-  double value = 0.0;  // RMS difference over the scale
-  double scale = 0.0;  // the reference's range or mean there
+  double value = 0.0;       // RMS difference over the scale
+  double scale = 0.0;       // the reference's range or mean there
+  double mean_shift = 0.0;  // the difference's mean over the period, over the scale
   int vessel_id = 0;
   int point_idx = 0;  // 0 proximal, 1 mid, 2 distal
 };
 
-void keep_worst(Difference& worst, double rms, double scale, int vessel_id, int point_idx) {
-  if (rms / scale > worst.value) worst = {rms / scale, scale, vessel_id, point_idx};
+void keep_worst(Difference& worst, double rms, double mean, double scale, int vessel_id, int point_idx) {
+  if (rms / scale > worst.value) worst = {rms / scale, scale, mean / scale, vessel_id, point_idx};
 }
 
 struct Comparison {
@@ -62,11 +66,14 @@ Comparison compare(const SimulationResult& run, const SimulationResult& referenc
     for (int point = 0; point < 3; ++point) {
       const PointSeries& s = run.vessels[k].series[static_cast<std::size_t>(point)];
       const PointSeries& r = reference.vessels[k].series[static_cast<std::size_t>(point)];
-      auto rms = [&](const std::vector<double>& x, const std::vector<double>& x_ref) {
+      // The RMS of the difference and its mean.
+      auto rms = [&](const std::vector<double>& x, const std::vector<double>& x_ref, double& mean) {
         double sum = 0.0;
+        mean = 0.0;
         for (std::size_t m = 0; m < x.size(); ++m) {
           const double d = x[m] - sample_at(x_ref, reference.sample_dt_s, run.sample_dt_s * m);
           sum += d * d;
+          mean += d / static_cast<double>(x.size());
         }
         return std::sqrt(sum / static_cast<double>(x.size()));
       };
@@ -76,11 +83,13 @@ Comparison compare(const SimulationResult& run, const SimulationResult& referenc
       };
       double p_mean = 0.0;
       for (double p : r.p) p_mean += p / static_cast<double>(r.p.size());
-      const double p_rms = rms(s.p, r.p);
+      double p_shift = 0.0, q_shift = 0.0;
+      const double p_rms = rms(s.p, r.p, p_shift);
+      const double q_rms = rms(s.q, r.q, q_shift);
       const int id = run.vessels[k].id;
-      keep_worst(c.p_of_range, p_rms, range(r.p), id, point);
-      keep_worst(c.p_of_mean, p_rms, std::abs(p_mean), id, point);
-      keep_worst(c.q_of_range, rms(s.q, r.q), range(r.q), id, point);
+      keep_worst(c.p_of_range, p_rms, p_shift, range(r.p), id, point);
+      keep_worst(c.p_of_mean, p_rms, p_shift, std::abs(p_mean), id, point);
+      keep_worst(c.q_of_range, q_rms, q_shift, range(r.q), id, point);
     }
   }
   return c;
@@ -127,10 +136,12 @@ void print_run(const char* label, const Timed& t, const Comparison* c) {
               100.0 * r.timings.setup_s / r.wall_time_s);
   if (c) {
     std::printf(
-        "  P %.3f%% of range (%s, range %.3g mmHg), %.3f%% of mean; Q %.3f%% of range (%s, %.3g mL/s)",
+        "  P %.3f%% of range (%s, range %.3g mmHg; mean shift %+.3f%%), %.3f%% of mean; Q %.3f%% of range "
+        "(%s, "
+        "%.3g mL/s)",
         100.0 * c->p_of_range.value, where(c->p_of_range).c_str(), c->p_of_range.scale / kDynPerCm2PerMmHg,
-        100.0 * c->p_of_mean.value, 100.0 * c->q_of_range.value, where(c->q_of_range).c_str(),
-        c->q_of_range.scale);
+        100.0 * c->p_of_range.mean_shift, 100.0 * c->p_of_mean.value, 100.0 * c->q_of_range.value,
+        where(c->q_of_range).c_str(), c->q_of_range.scale);
   }
   std::printf("  |out/in - 1| %.1e\n", r.mass_balance.relative_imbalance());
 }
@@ -155,6 +166,7 @@ int main(int argc, char** argv) {
     double points_per_wavelength = 0.0;
     int min_points = 0;
     int impedance_harmonics = 0;
+    double cfl = 0.0;
   };
   std::vector<GridSpec> extra_grids;
   for (int i = 1; i < argc; ++i) {
@@ -170,9 +182,9 @@ int main(int argc, char** argv) {
       NumericsParameters defaults;
       g.min_points = defaults.min_points;
       g.impedance_harmonics = defaults.impedance_harmonics;
-      if (std::sscanf(argv[++i], "%d:%lf:%d:%d", &g.harmonics, &g.points_per_wavelength, &g.min_points,
-                      &g.impedance_harmonics) < 2) {
-        std::fprintf(stderr, "--grid K:m[:min_points[:impedance_harmonics]]\n");
+      if (std::sscanf(argv[++i], "%d:%lf:%d:%d:%lf", &g.harmonics, &g.points_per_wavelength, &g.min_points,
+                      &g.impedance_harmonics, &g.cfl) < 2) {
+        std::fprintf(stderr, "--grid K:m[:min_points[:impedance_harmonics[:cfl]]] (cfl 0: the case's)\n");
         return 2;
       }
       extra_grids.push_back(g);
@@ -213,11 +225,14 @@ int main(int argc, char** argv) {
       char label[64];
       std::snprintf(label, sizeof label, "K=%d m=%g min %d Z %d", spec.harmonics, spec.points_per_wavelength,
                     spec.min_points, spec.impedance_harmonics);
-      Grid g{label, c.params.numerics};
+      std::string name = label;
+      if (spec.cfl > 0.0) name += " cfl " + std::to_string(spec.cfl).substr(0, 4);
+      Grid g{name, c.params.numerics};
       g.numerics.harmonics = spec.harmonics;
       g.numerics.points_per_wavelength = spec.points_per_wavelength;
       g.numerics.min_points = spec.min_points;
       g.numerics.impedance_harmonics = spec.impedance_harmonics;
+      if (spec.cfl > 0.0) g.numerics.cfl = spec.cfl;
       grids.push_back(g);
     }
     const Timed reference = run(c, points_per_cm_grid(c.params.numerics, reference_points_per_cm));

@@ -39,9 +39,10 @@ solver::SimulationResult solve_deck(const std::string& deck) {
 
 // |actual/expected − 1| <= rtol, with both numbers in the message; the agreement is printed too.
 void expect_relative(double expected, double actual, double rtol, const std::string& what) {
+  const double deviation = std::abs(actual / expected - 1.0);
   std::printf("%-18s hepaflow %.10g, svOneDSolver %.10g, |ratio - 1| = %.1e\n", what.c_str(), actual,
-              expected, std::abs(actual / expected - 1.0));
-  EXPECT_LE(std::abs(actual / expected - 1.0), rtol)
+              expected, deviation);
+  EXPECT_LE(deviation, rtol)
       << what << ": hepaflow " << actual << ", svOneDSolver " << expected << " (rtol " << rtol << ")";
 }
 
