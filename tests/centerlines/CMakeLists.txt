@@ -1,4 +1,4 @@
-hepaflow_add_test(test_centerlines SOURCES test_centerlines.cpp test_centerlines_file.cpp test_meshes.cpp
+hepaflow_add_test(test_centerlines SOURCES test_centerlines.cpp test_centerlines_file.cpp test_meshes.cpp test_trunk.cpp
   LINKS hepaflow_centerlines hepaflow_surface hepaflow_vtkio VTK::FiltersCore VTK::CommonDataModel
   LABELS centerlines)
 # Against the phantom's truth networks: outlets, distance to the true centerline, radii (slow: makes a
