@@ -285,12 +285,22 @@ solver::OutletParameters outlet_of_segment(const Deck& deck, const Segment& s) {
     outlet.kind = solver::OutletKind::kResistance;
     outlet.resistance_dyn_s_per_cm5 = v[0];
     outlet.p_venous_mmHg = v.size() == 2 ? v[1] / kDynPerCm2PerMmHg : 0.0;
+  } else if (s.bc == "PRESSURE") {
+    // A prescribed outlet pressure is hepaflow's resistance outlet of R = 0 to that pressure. Only a
+    // constant one: every row of the table holds the same pressure.
+    require(!v.empty() && std::all_of(v.begin(), v.end(), [&](double p) { return p == v.front(); }),
+            table.where.file, table.where.item(),
+            what +
+                " must hold one constant pressure (dyn/cm^2); a time-varying outlet pressure is not "
+                "supported");
+    outlet.kind = solver::OutletKind::kResistance;
+    outlet.resistance_dyn_s_per_cm5 = 0.0;
+    outlet.p_venous_mmHg = v.front() / kDynPerCm2PerMmHg;
   } else {
-    throw Error(
-        s.where.file, s.where.item(),
-        "segment " + s.name + ": outlet condition '" + s.bc +
-            "' is not supported at a terminal (hepaflow reads RCR and RESISTANCE; a prescribed outlet flow "
-            "has no hepaflow counterpart)");
+    throw Error(s.where.file, s.where.item(),
+                "segment " + s.name + ": outlet condition '" + s.bc +
+                    "' is not supported at a terminal (hepaflow reads RCR, RESISTANCE and a constant "
+                    "PRESSURE; a prescribed outlet flow has no hepaflow counterpart)");
   }
   try {
     outlet.check(s.where.file, s.where.item());
@@ -602,6 +612,10 @@ std::vector<std::filesystem::path> write_svonedsolver(const Model& model,
                  << '\n';
           break;
         case solver::OutletKind::kResistance:
+          if (outlet.resistance_dyn_s_per_cm5 == 0.0) {  // a prescribed pressure: the table below holds it
+            bc = "PRESSURE";
+            break;
+          }
           bc = "RESISTANCE";
           tables << "0.0 " << exact_number(outlet.resistance_dyn_s_per_cm5) << '\n';
           break;
@@ -617,7 +631,7 @@ std::vector<std::filesystem::path> write_svonedsolver(const Model& model,
         }
       }
       const double p_distal = solver::outlet_reference_pressure(outlet, p);
-      if (p_distal != 0.0) tables << "0.0 " << exact_number(p_distal) << '\n';
+      if (p_distal != 0.0 || bc == "PRESSURE") tables << "0.0 " << exact_number(p_distal) << '\n';
       tables << "ENDDATATABLE\n\n";
     }
     cards << "SEGMENT seg" << v.id << ' ' << v.id << ' ' << exact_number(v.length) << ' ' << n_elements << ' '

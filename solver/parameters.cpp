@@ -88,8 +88,9 @@ void OutletParameters::check(const std::filesystem::path& file, const std::strin
       require(positive(c_cm5_per_dyn), file, item + ".c_cm5_per_dyn", "must be positive");
       break;
     case OutletKind::kResistance:
-      require(positive(resistance_dyn_s_per_cm5), file, item + ".resistance_dyn_s_per_cm5",
-              "must be positive");
+      require(std::isfinite(resistance_dyn_s_per_cm5) && resistance_dyn_s_per_cm5 >= 0.0, file,
+              item + ".resistance_dyn_s_per_cm5",
+              "must be zero (the outlet holds p_venous_mmHg) or positive");
       break;
     case OutletKind::kStructuredTree:
       require(positive(tree.alpha) && tree.alpha < 1.0, file, item + ".alpha", "must be in (0, 1)");
