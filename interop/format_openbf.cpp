@@ -359,6 +359,8 @@ double openbf_wall_thickness_m(double r0_m) {
 }
 
 Model read_openbf(const fs::path& yaml_file) {
+  // yaml-cpp opens a folder and then fails inside the stream (an exception with no file in it).
+  require(!fs::is_directory(yaml_file), yaml_file, "", "is a folder; give the openBF YAML file in it");
   YamlReader reader(yaml_file);
   YAML::Node root;
   try {

@@ -18,6 +18,7 @@
 #include "phantom/tree_generator.h"
 #include "pipeline/atomic_file.h"
 #include "pipeline/error.h"
+#include "pipeline/format.h"
 #include "pipeline/manifest.h"
 #include "pipeline/options.h"
 #include "pipeline/progress.h"
@@ -204,12 +205,28 @@ PhantomTrees grow_phantom_trees(const PhantomOptions& options) {
 
 namespace {
 
+// Most voxels a phantom CT may have: the CT, three masks and the distance fields beside them take
+// about 20 bytes a voxel, so 2e8 is some 4 GB (the default phantom has about 5e6).
+constexpr double kMaxPhantomVoxels = 2e8;
+
+// Refuses, before anything is allocated, a grid that a margin or voxel size makes too large.
+void require_grid_size(const PhantomOptions& options, const AxisBox& box, const Eigen::Vector3d& spacing_mm) {
+  const Eigen::Vector3d n_voxels = ((box.max_mm - box.min_mm).array() / spacing_mm.array()).ceil();
+  const double total = n_voxels.prod();
+  require_option(total <= kMaxPhantomVoxels, "margin",
+                 "with {voxel_size} and {size} makes a CT of about " + format_number(total) + " voxels (" +
+                     format_number(n_voxels.x()) + " x " + format_number(n_voxels.y()) + " x " +
+                     format_number(n_voxels.z()) + "), more than " + format_number(kMaxPhantomVoxels) +
+                     "; lower {margin} or {size}, or raise {voxel_size}");
+}
+
 // The image grid: the liver's box with the margin, axis-aligned or in the oblique orientation.
 ImageGrid phantom_grid(const PhantomOptions& options, const Anatomy& anatomy,
                        const Eigen::Vector3d& spacing_mm) {
   AxisBox box = anatomy.liver_box();
   box.min_mm.array() -= options.margin_mm;
   box.max_mm.array() += options.margin_mm;
+  require_grid_size(options, box, spacing_mm);
   Eigen::Matrix3d direction = Eigen::Matrix3d::Identity();
   if (options.oblique) {
     const std::array<double, 9> d = oblique_direction();

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <new>
 
 #include "pipeline/error.h"
@@ -29,6 +30,12 @@ int parse_and_run(CLI::App& app, int argc, char** argv, const std::string& progr
     return kExitInputError;
   } catch (const Error& e) {
     std::fprintf(stderr, "%s: error: %s\n", program.c_str(), e.what());
+    return kExitInputError;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A path the file system cannot follow (a symlink loop, a name too long, no permission) is the
+    // input's fault wherever it is met: the path and the system's reason.
+    const Error error(e.path1(), "", e.code().message());
+    std::fprintf(stderr, "%s: error: %s\n", program.c_str(), error.what());
     return kExitInputError;
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "%s: error: out of memory\n", program.c_str());

@@ -15,6 +15,8 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -29,6 +31,27 @@
 #include "pipeline/error.h"
 
 namespace hepaflow {
+
+// A bad option value, found by an options struct's check(). The option is named by its key as
+// declared in fields(), and `{key}` in the problem names another option; the boundary that knows
+// where the values came from names them as the user wrote them: as flags (`--step-mm`) on a command
+// line, as keys of the case file's section (`case.toml: centerlines.step_mm`) in `hepaflow run`.
+class OptionError : public Error {
+ public:
+  OptionError(const std::string& key, const std::string& problem);
+
+  const std::string& key() const { return item(); }
+  // The same error with every option written as a command-line flag.
+  Error as_flags() const;
+  // The same error with every option written as a key of `section` in `file`.
+  Error in_file(const std::filesystem::path& file, const std::string& section) const;
+};
+
+// Throws OptionError(key, problem) unless `condition` holds.
+inline void require_option(bool condition, const std::string& key, const std::string& problem) {
+  if (!condition) throw OptionError(key, problem);
+}
+
 namespace options_detail {
 
 template <class T>
@@ -63,6 +86,34 @@ std::string enum_name(E value) {
   return "?";
 }
 
+template <class T>
+struct is_floating_option : std::is_floating_point<T> {};
+template <class T>
+struct is_floating_option<std::vector<T>> : std::is_floating_point<T> {};
+template <class T>
+struct is_floating_option<std::optional<T>> : std::is_floating_point<T> {};
+
+// Every number an option takes is finite: inf passes most range checks (inf > 0) and then overflows a
+// size or never ends a loop, far from the option that caused it.
+inline std::string non_finite_problem(double value) {
+  return std::isfinite(value) ? std::string() : "must be a finite number, got " + std::to_string(value);
+}
+
+// The command-line side: a validator of each number given to a flag. It throws OptionError (exit 1,
+// the flag named) rather than returning CLI11's message, so that a non-finite value reads like every
+// other bad value.
+inline CLI::Validator finite_number_validator(const std::string& key) {
+  return CLI::Validator(
+      [key](std::string& text) {
+        char* end = nullptr;
+        const double value = std::strtod(text.c_str(), &end);
+        if (end != text.c_str() && *end == '\0' && !std::isfinite(value))
+          throw OptionError(key, "must be a finite number, got '" + text + "'");
+        return std::string();
+      },
+      "", "finite");
+}
+
 struct CliBinder {
   CLI::App& app;
 
@@ -76,12 +127,17 @@ struct CliBinder {
           ->transform(CLI::CheckedTransformer(enum_map<T>(), CLI::ignore_case))
           ->default_str(enum_name(field));
     } else if constexpr (is_vector<T>::value) {
-      app.add_option(flag, field, help)->delimiter(',');
+      check_finite(app.add_option(flag, field, help)->delimiter(','), key, field);
     } else if constexpr (is_optional<T>::value) {
-      app.add_option(flag, field, help);
+      check_finite(app.add_option(flag, field, help), key, field);
     } else {
-      app.add_option(flag, field, help)->capture_default_str();
+      check_finite(app.add_option(flag, field, help)->capture_default_str(), key, field);
     }
+  }
+
+  template <class T>
+  static void check_finite(CLI::Option* option, const std::string& key, const T& /*field*/) {
+    if constexpr (is_floating_option<T>::value) option->check(finite_number_validator(key));
   }
 };
 
@@ -144,7 +200,23 @@ struct TomlReader {
     known.insert(key);
     const auto found = table.find(key);
     if (found == table.end()) return;
-    field = toml_to<T>(found->second, file, section.empty() ? key : section + "." + key, base_dir);
+    const std::string item = section.empty() ? key : section + "." + key;
+    field = toml_to<T>(found->second, file, item, base_dir);
+    if constexpr (is_floating_option<T>::value) require_finite(field, item);
+  }
+
+  void require_finite(double value, const std::string& item) const {
+    const std::string problem = non_finite_problem(value);
+    if (!problem.empty()) throw Error(file, item, problem);
+  }
+  template <class V>
+  void require_finite(const std::vector<V>& values, const std::string& item) const {
+    for (std::size_t i = 0; i < values.size(); ++i)
+      require_finite(values[i], item + "[" + std::to_string(i) + "]");
+  }
+  template <class V>
+  void require_finite(const std::optional<V>& value, const std::string& item) const {
+    if (value) require_finite(*value, item);
   }
 };
 
@@ -174,26 +246,6 @@ struct JsonWriter {
 };
 
 }  // namespace options_detail
-
-// A bad option value, found by an options struct's check(). The option is named by its key as
-// declared in fields(), and `{key}` in the problem names another option; the boundary that knows
-// where the values came from names them as the user wrote them: as flags (`--step-mm`) on a command
-// line, as keys of the case file's section (`case.toml: centerlines.step_mm`) in `hepaflow run`.
-class OptionError : public Error {
- public:
-  OptionError(const std::string& key, const std::string& problem);
-
-  const std::string& key() const { return item(); }
-  // The same error with every option written as a command-line flag.
-  Error as_flags() const;
-  // The same error with every option written as a key of `section` in `file`.
-  Error in_file(const std::filesystem::path& file, const std::string& section) const;
-};
-
-// Throws OptionError(key, problem) unless `condition` holds.
-inline void require_option(bool condition, const std::string& key, const std::string& problem) {
-  if (!condition) throw OptionError(key, problem);
-}
 
 // Rejects a key of `table` that is not in `known`, naming it (as `section.key` in `file`) and
 // listing the known ones.

@@ -306,6 +306,9 @@ std::string ascii_line_summary(const std::string& bytes, const PlyLayout& layout
 
 void check_ply_element_counts(const std::filesystem::path& file) {
   const std::string bytes = file_head(file, std::filesystem::file_size(file));
+  // A header cut short before its end_header line sends assimp into an endless loop (issue 16).
+  require(bytes.rfind("ply", 0) != 0 || bytes.find("end_header") != std::string::npos, file, "header",
+          "ends before its end_header line (a truncated file)");
   const std::optional<PlyLayout> layout = parse_ply_header(bytes);
   if (!layout) return;
   const bool ascii = layout->format == "ascii";

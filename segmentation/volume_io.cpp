@@ -488,15 +488,17 @@ typename itk_bridge::ItkImage<Pixel>::Pointer read_single_file(const std::filesy
     throw Error(file, "", "not a readable file of its format (" + format + "): corrupt or of another type");
   }
   check_format_header(file, format);
+  // The checks ask ITK for sizes too, which throws on a header ITK read but cannot use (an unknown
+  // MetaImage ElementType): that is the header's fault as well.
   try {
     io->SetFileName(file.c_str());
     io->ReadImageInformation();
+    check_image_information(file, io);
+    check_geometry(file, geometry_of(*io));
+    check_voxel_data_length(file, format, *io);
   } catch (const itk::ExceptionObject& e) {
     throw Error(file, "header", "unreadable: " + itk_reason(e));
   }
-  check_image_information(file, io);
-  check_geometry(file, geometry_of(*io));
-  check_voxel_data_length(file, format, *io);
   auto reader = itk::ImageFileReader<itk_bridge::ItkImage<Pixel>>::New();
   reader->SetImageIO(io);
   reader->SetFileName(file.string());

@@ -300,5 +300,18 @@ TEST_F(OpenBF, BadFilesAreErrorsNamingTheFileAndItem) {
             std::string::npos);
 }
 
+// Issue 16 (found by scripts/bad_input_sweep.sh): the folder of an openBF case given for its YAML file
+// was exit 3 (yaml-cpp's stream failed on a directory); it is an error naming the folder.
+TEST_F(OpenBF, FolderGivenForTheYamlFileIsAnInputError) {
+  const fs::path dir = temp_dir("folder_as_yaml");
+  try {
+    read_openbf(dir);
+    ADD_FAILURE() << "a folder was read as an openBF file";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.file(), dir) << e.what();
+    EXPECT_NE(e.problem().find("folder"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace hepaflow::interop

@@ -524,6 +524,30 @@ TEST(Phantom, CoarseVoxelsStillGrowBothTrees) {
   }
 }
 
+// Issue 16 (found by scripts/bad_input_sweep.sh): a margin of 1e300 mm was exit 3 (a vector beyond
+// max_size), a large one would take all memory; the grid's size is estimated before anything is
+// allocated and refused with the estimate.
+TEST(Phantom, RefusesAGridTooLargeBeforeAllocatingIt) {
+  Progress::set_quiet(true);
+  PhantomOptions options;
+  options.size = 0.4;
+  options.voxel_size_mm = {1.2};
+  options.min_portal_vessels = 5;
+  options.min_artery_vessels = 3;
+  options.margin_mm = 1e4;  // 20 m of field of view: about 4.6e12 voxels at 1.2 mm
+  const fs::path folder = temp_folder("too_large");
+  try {
+    make_phantom(options, folder);
+    FAIL() << "a 20 m field of view was accepted";
+  } catch (const OptionError& e) {
+    const std::string message = e.as_flags().what();
+    EXPECT_EQ(message.rfind("--margin: ", 0), 0u) << message;
+    EXPECT_NE(message.find("voxels"), std::string::npos) << message;
+  }
+  EXPECT_FALSE(fs::exists(folder / "ct.nii.gz"));
+  fs::remove_all(folder);
+}
+
 // A bad value names its option by the declared key, which the command line writes as the flag.
 TEST(Phantom, RejectsBadOptions) {
   auto as_flags = [](const PhantomOptions& options) -> std::string {

@@ -95,5 +95,42 @@ TEST_F(CheckCommand, BadOptionValuesAreNamedAsWritten) {
             "hepaflow segment: error: " + in_case.string() + ": segment.tissue_step: must be at least 1\n");
 }
 
+// Issue 16, numbers: inf passes most range checks (inf > 0), so every number an option takes must be
+// finite, on the command line and in a file. Found by scripts/bad_input_sweep.sh: graph accepted 13
+// options at inf, phantom --margin inf was an internal error (a vector larger than max_size).
+TEST_F(CheckCommand, NonFiniteOptionValuesAreRefused) {
+  const auto stderr_of = [](const std::vector<std::string>& args) {
+    std::vector<std::string> quiet = args;
+    quiet.emplace_back("--quiet");
+    testing::internal::CaptureStderr();
+    const int code = run_hepaflow(quiet);
+    const std::string text = testing::internal::GetCapturedStderr();
+    EXPECT_EQ(code, kExitInputError) << text;
+    return text;
+  };
+  EXPECT_EQ(stderr_of({"impedance", "--period-s", "inf"}),
+            "hepaflow impedance: error: --period-s: must be a finite number, got 'inf'\n");
+  EXPECT_EQ(stderr_of({"impedance", "--lrr", "1e400"}),
+            "hepaflow impedance: error: --lrr: must be a finite number, got '1e400'\n");
+  EXPECT_EQ(stderr_of({"phantom", "--margin", "-inf", "--output", (dir_ / "phantom").string()}),
+            "hepaflow phantom: error: --margin: must be a finite number, got '-inf'\n");
+  const fs::path params = write("inf.toml", "[numerics]\ncfl = inf\n");
+  EXPECT_EQ(
+      stderr_of({"check", "--kind", "params", params.string()}),
+      "hepaflow check: error: " + params.string() + ": numerics.cfl: must be a finite number, got inf\n");
+}
+
+// Issue 16, paths: a path the file system cannot follow is the input's fault (exit 1, the path
+// named), wherever it is met; a symlink loop was exit 3 in every command.
+TEST_F(CheckCommand, SymlinkLoopIsAnInputError) {
+  const fs::path loop = dir_ / "loop.json";
+  fs::create_symlink(loop.filename(), loop);
+  testing::internal::CaptureStderr();
+  EXPECT_EQ(run_hepaflow({"check", loop.string(), "--quiet"}), kExitInputError);
+  const std::string text = testing::internal::GetCapturedStderr();
+  EXPECT_NE(text.find(loop.string()), std::string::npos) << text;
+  EXPECT_EQ(text.find("internal error"), std::string::npos) << text;
+}
+
 }  // namespace
 }  // namespace hepaflow

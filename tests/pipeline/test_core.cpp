@@ -159,6 +159,47 @@ TEST(Options, ReadFromTomlWithRelativePathsAndUnknownKeys) {
       Error);
 }
 
+// Issue 16: inf passes most range checks (inf > 0) and then overflows a size far from the option, so
+// no declared number may be NaN or infinite, in a file (vectors too) or on the command line.
+TEST(Options, NonFiniteNumbersAreRefusedNamingTheKey) {
+  TempDir dir;
+  const auto file = dir.path() / "case.toml";
+  const auto item_of_error = [&](const std::string& text) -> std::string {
+    write_text_atomically(file, text);
+    const toml::value root = parse_toml_file(file);
+    DemoOptions options;
+    try {
+      read_options(toml_section(root.as_table(), "demo", file), options, file, "demo", dir.path());
+    } catch (const Error& e) {
+      EXPECT_NE(e.problem().find("finite"), std::string::npos) << e.what();
+      return e.item();
+    }
+    return "accepted";
+  };
+  EXPECT_EQ(item_of_error("[demo]\nstep_mm = inf\n"), "demo.step_mm");
+  EXPECT_EQ(item_of_error("[demo]\nstep_mm = nan\n"), "demo.step_mm");
+  EXPECT_EQ(item_of_error("[demo]\nwindow = [1.0, -inf]\n"), "demo.window[1]");
+
+  for (const std::string value : {"inf", "-inf", "nan", "1e400"}) {
+    DemoOptions options;
+    CLI::App app;
+    add_cli_options(app, options);
+    try {
+      app.parse(std::vector<std::string>{value, "--step-mm"});  // CLI11 takes the arguments reversed
+      ADD_FAILURE() << "--step-mm " << value << " was accepted";
+    } catch (const OptionError& e) {
+      EXPECT_EQ(std::string(e.as_flags().what()), "--step-mm: must be a finite number, got '" + value + "'");
+    }
+  }
+  // Finite values, and integers, are untouched.
+  DemoOptions options;
+  CLI::App app;
+  add_cli_options(app, options);
+  app.parse(std::vector<std::string>{"1e300", "--step-mm", "-3", "--n-iterations"});
+  EXPECT_EQ(options.step_mm, 1e300);
+  EXPECT_EQ(options.n_iterations, -3);
+}
+
 TEST(Options, CommandLineFlagsFromTheSameDeclaration) {
   DemoOptions options;
   CLI::App app;

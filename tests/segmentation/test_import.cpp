@@ -824,6 +824,20 @@ TEST(ImportErrors, PlyHoldingFewerElementsThanDeclaredIsRefused) {
   EXPECT_EQ(import_surface(dir / "binary_whole.ply", ImportOptions{}).triangles.size(), 12u);
 }
 
+// Issue 16 (found by scripts/bad_input_sweep.sh): a PLY cut inside its header sent assimp into an
+// endless loop (`import` ran until killed); it is refused as truncated.
+TEST(ImportErrors, PlyCutInsideItsHeaderIsRefused) {
+  TempDir dir;
+  std::ofstream(dir / "cut.ply") << "ply\nformat ascii 1.0\nel";
+  try {
+    import_surface(dir / "cut.ply", ImportOptions{});
+    ADD_FAILURE() << "a PLY without end_header was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.file(), dir / "cut.ply") << e.what();
+    EXPECT_NE(e.problem().find("end_header"), std::string::npos) << e.what();
+  }
+}
+
 TEST(ImportWrite, StlAndVtpRoundTrip) {
   TempDir dir;
   const TriangleMesh sphere = icosphere(kRadius, 2, kCentre);

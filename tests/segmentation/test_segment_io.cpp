@@ -521,5 +521,17 @@ TEST(SegmentIoCorrupt, NanOrInfiniteVoxelsAreRefusedWithTheirCount) {
   expect_error_containing([&] { read_volume(folder / "nan.nrrd"); }, "first: voxel 3");
 }
 
+// Issue 16 (found by scripts/bad_input_sweep.sh): a header ITK reads but cannot size, an unknown
+// MetaImage ElementType, was exit 3 (ITK's exception escaped the header checks); now the header's
+// fault, naming the file.
+TEST(SegmentIoCorrupt, UnknownElementTypeIsAHeaderError) {
+  const fs::path folder = scratch("element_type");
+  std::ofstream(folder / "bogus.mha", std::ios::binary)
+      << "ObjectType = Image\nNDims = 3\nBinaryData = True\nDimSize = 4 3 2\nElementType = MET_BOGUS\n"
+         "ElementDataFile = LOCAL\n"
+      << small_float_bytes();
+  expect_error_containing([&] { read_volume(folder / "bogus.mha"); }, "bogus.mha: header: unreadable");
+}
+
 }  // namespace
 }  // namespace hepaflow
