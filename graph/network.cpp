@@ -4,6 +4,7 @@
 #include <climits>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <deque>
 #include <map>
 #include <set>
@@ -98,6 +99,32 @@ std::optional<CenterlinePoint> Network::outlet_point(int vessel_id) const {
   return vessel.points.back();
 }
 
+namespace {
+
+// No blood vessel is longer than 10 m or has a radius above 1 m, whatever the unit: a larger value is
+// a unit mistake or a damaged file, which would otherwise only fail later, in the solver, as a grid too
+// large to allocate.
+void require_vessel_size(const Vessel& v, LengthUnit unit, const std::filesystem::path& file,
+                         const std::string& item) {
+  constexpr double kLongestM = 10.0, kWidestRadiusM = 1.0;
+  const double m = metres_per(unit);
+  const std::string unit_name = length_unit_name(unit);
+  const auto text = [](double x) {
+    char buffer[32];
+    std::snprintf(buffer, sizeof buffer, "%.4g", x);
+    return std::string(buffer);
+  };
+  require(!(v.length * m > kLongestM), file, item,
+          "length " + text(v.length) + " " + unit_name +
+              " is over 10 m: no blood vessel is (wrong length_unit?)");
+  for (const double r : {v.radius_in, v.radius_out}) {
+    require(!(r * m > kWidestRadiusM), file, item,
+            "radius " + text(r) + " " + unit_name + " is over 1 m: no blood vessel is (wrong length_unit?)");
+  }
+}
+
+}  // namespace
+
 void validate_network(const Network& network, const std::filesystem::path& file) {
   const int n_vessels = static_cast<int>(network.vessels.size());
   require(n_vessels > 0, file, "vessels", "the network has no vessels");
@@ -125,6 +152,7 @@ void validate_network(const Network& network, const std::filesystem::path& file)
     }
     require(positive_finite(v.length), file, item,
             "length must be positive (got " + std::to_string(v.length) + ")");
+    require_vessel_size(v, network.length_unit, file, item);
     require(positive_finite(v.radius_in), file, item,
             "radius_in must be positive (got " + std::to_string(v.radius_in) + ")");
     require(positive_finite(v.radius_out), file, item,

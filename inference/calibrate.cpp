@@ -201,7 +201,8 @@ void CalibrateOptions::check() const {
   require_option(max_evaluations >= 1, "max_evaluations", "must be at least 1");
   require_option(xtol > 0.0 && xtol < 1.0, "xtol", "must be in (0, 1)");
   require_option(ftol >= 0.0, "ftol", "must be non-negative");
-  require_option(!periods || *periods >= 1, "periods", "must be at least 1");
+  require_option(!periods || (*periods >= 1 && *periods <= kMostPeriods), "periods",
+                 "must be from 1 to " + std::to_string(kMostPeriods));
   require_option(periodicity_tolerance > 0.0 && periodicity_tolerance < 1.0, "periodicity_tolerance",
                  "must be in (0, 1)");
   require_option(jacobian_step > 0.0 && jacobian_step < 0.5, "jacobian_step", "must be in (0, 0.5)");

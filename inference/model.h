@@ -40,6 +40,10 @@ class Model {
 // With a warm start each run continues from the final state of the previous one (solver/simulation.h)
 // and goes on to periodicity: its outputs then depend on the previous run's parameters too, but by
 // no more than the periodicity tolerance, which a warm-started calibration tightens for that reason.
+// The most periods per run that `periods` may ask for: a periodic state takes 5 to 60, so more is a
+// mistyped count that would keep an optimiser or a sample running for hours.
+inline constexpr int kMostPeriods = 1000;
+
 struct SolverRunSettings {
   std::optional<int> fixed_periods;         // unset: run to periodicity (numerics tolerances)
   std::optional<int> min_steps_per_period;  // Δt from at least this many steps (more if CFL needs)

@@ -386,7 +386,8 @@ void SensitivityOptions::check() const {
   require_option(levels >= 2 && levels % 2 == 0, "levels", "must be even and at least 2");
   require_option(seed >= 0, "seed", "must be non-negative");
   require_option(threads >= 0, "threads", "must be non-negative");
-  require_option(!periods || *periods >= 1, "periods", "must be at least 1");
+  require_option(!periods || (*periods >= 1 && *periods <= kMostPeriods), "periods",
+                 "must be from 1 to " + std::to_string(kMostPeriods));
 }
 
 void sensitivity(const SensitivityOptions& options) {

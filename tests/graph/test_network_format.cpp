@@ -106,6 +106,21 @@ TEST(NetworkFormat, RejectsNonPositiveLength) {
   expect_rejected(j, "vessel 3", "length must be positive");
 }
 
+TEST(NetworkFormat, RejectsVesselsNoBodyHas) {
+  // Over 10 m long or over 1 m in radius, whatever the unit: a unit mistake or a damaged file (issue
+  // 16, found by the bad-input sweep: a 1e300 mm vessel passed `check`).
+  nlohmann::json j = network_to_json(small_tree());
+  j["length_unit"] = "mm";
+  j["vessels"][3]["length"] = 1e300;
+  expect_rejected(j, "vessel 3", "is over 10 m");
+  j = network_to_json(small_tree());
+  j["length_unit"] = "cm";
+  j["vessels"][2]["radius_out"] = 150.0;  // 1.5 m
+  expect_rejected(j, "vessel 2", "is over 1 m");
+  j["length_unit"] = "mm";  // 150 mm: a wide vessel, but one
+  EXPECT_NO_THROW(network_from_json(j, "test.json"));
+}
+
 TEST(NetworkFormat, RejectsNonPositiveRadius) {
   nlohmann::json j = network_to_json(small_tree());
   j["vessels"][1]["radius_in"] = -1.0;

@@ -237,4 +237,18 @@ TEST_F(Fixture, BadTargetsFilesNameTheFileAndTheEntry) {
 }
 
 }  // namespace
+TEST(CalibrateOptionsCheck, PeriodsBeyondTheLimitAreRefused) {
+  // Issue 16 (found by the bad-input sweep): `--periods 1e9` ran past any time limit.
+  CalibrateOptions options;
+  options.network = "n.json";
+  options.params = "p.toml";
+  options.inflow = "q.csv";
+  options.targets = "t.toml";
+  options.output = "out";
+  options.periods = kMostPeriods + 1;
+  EXPECT_THROW(options.check(), OptionError);
+  options.periods = kMostPeriods;
+  EXPECT_NO_THROW(options.check());
+}
+
 }  // namespace hepaflow::inference
