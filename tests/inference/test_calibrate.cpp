@@ -40,6 +40,13 @@ struct Fixture : ::testing::Test {
     // The default (wavelength) grid keeps each run short; the fit sees the same grid as the measurements.
   }
   void TearDown() override { fs::remove_all(dir); }
+  // The "measurements": the solver at the true values, to periodicity, automatic Δt.
+  solver::SimulationResult measured_at_truth(const Network& network, const fs::path& inflow_file) const {
+    solver::SolverParameters truth = params;
+    truth.outlet.tree.lrr = kTrueLrr;
+    truth.wall.k3_g_per_cm_s2 = kTrueK3;
+    return solver::simulate(network, truth, solver::read_inflow(inflow_file, truth.flow.period_s));
+  }
   fs::path dir;
   solver::SolverParameters params;
 };
@@ -66,12 +73,7 @@ TEST_F(Fixture, RecoversTwoParametersToOnePercentFromAPerturbedStart) {
   const Network network = three_vessel_tree();
   const fs::path inflow_file = "sample_data/inflow/hlhs_portal_vein.csv";
 
-  // The "measurements": the solver at the true values, to periodicity, automatic Δt.
-  solver::SolverParameters truth = params;
-  truth.outlet.tree.lrr = kTrueLrr;
-  truth.wall.k3_g_per_cm_s2 = kTrueK3;
-  const solver::SimulationResult measured =
-      solver::simulate(network, truth, solver::read_inflow(inflow_file, truth.flow.period_s));
+  const solver::SimulationResult measured = measured_at_truth(network, inflow_file);
   struct Spec {
     int vessel;
     Location location;
@@ -132,11 +134,7 @@ TEST_F(Fixture, RecoversTwoParametersToOnePercentFromAPerturbedStart) {
 TEST_F(Fixture, RecoversTwoParametersFromWaveformsToOnePercent) {
   const Network network = three_vessel_tree();
   const fs::path inflow_file = "sample_data/inflow/hlhs_portal_vein.csv";
-  solver::SolverParameters truth = params;
-  truth.outlet.tree.lrr = kTrueLrr;
-  truth.wall.k3_g_per_cm_s2 = kTrueK3;
-  const solver::SimulationResult measured =
-      solver::simulate(network, truth, solver::read_inflow(inflow_file, truth.flow.period_s));
+  const solver::SimulationResult measured = measured_at_truth(network, inflow_file);
   auto write_waveform = [&](const fs::path& file, const std::vector<double>& y, const char* column,
                             double scale) {
     std::ofstream out(file);

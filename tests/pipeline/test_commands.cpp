@@ -35,6 +35,16 @@ class CheckCommand : public ::testing::Test {
     write_text_atomically(dir_ / name, text);
     return dir_ / name;
   }
+  // The error a command that must refuse its input prints, run with --quiet (expects exit 1).
+  static std::string stderr_of(const std::vector<std::string>& args) {
+    std::vector<std::string> quiet = args;
+    quiet.emplace_back("--quiet");
+    testing::internal::CaptureStderr();
+    const int code = run_hepaflow(quiet);
+    const std::string text = testing::internal::GetCapturedStderr();
+    EXPECT_EQ(code, kExitInputError) << text;
+    return text;
+  }
   fs::path dir_;
 };
 
@@ -71,15 +81,6 @@ TEST_F(CheckCommand, BadFilesAreInputErrors) {
 // A bad option value is named as the user wrote it: the flag, or the case file's key when the case
 // file set it.
 TEST_F(CheckCommand, BadOptionValuesAreNamedAsWritten) {
-  const auto stderr_of = [](const std::vector<std::string>& args) {
-    std::vector<std::string> quiet = args;
-    quiet.emplace_back("--quiet");
-    testing::internal::CaptureStderr();
-    const int code = run_hepaflow(quiet);
-    const std::string text = testing::internal::GetCapturedStderr();
-    EXPECT_EQ(code, kExitInputError) << text;
-    return text;
-  };
   EXPECT_EQ(stderr_of({"phantom", "--voxel-size", "9", "--output", (dir_ / "phantom").string()}),
             "hepaflow phantom: error: --voxel-size: must lie in (0.05, 5] mm\n");
   EXPECT_EQ(stderr_of({"impedance", "--harmonics", "-1"}),
@@ -99,15 +100,6 @@ TEST_F(CheckCommand, BadOptionValuesAreNamedAsWritten) {
 // finite, on the command line and in a file. Found by scripts/bad_input_sweep.sh: graph accepted 13
 // options at inf, phantom --margin inf was an internal error (a vector larger than max_size).
 TEST_F(CheckCommand, NonFiniteOptionValuesAreRefused) {
-  const auto stderr_of = [](const std::vector<std::string>& args) {
-    std::vector<std::string> quiet = args;
-    quiet.emplace_back("--quiet");
-    testing::internal::CaptureStderr();
-    const int code = run_hepaflow(quiet);
-    const std::string text = testing::internal::GetCapturedStderr();
-    EXPECT_EQ(code, kExitInputError) << text;
-    return text;
-  };
   EXPECT_EQ(stderr_of({"impedance", "--period-s", "inf"}),
             "hepaflow impedance: error: --period-s: must be a finite number, got 'inf'\n");
   EXPECT_EQ(stderr_of({"impedance", "--lrr", "1e400"}),
