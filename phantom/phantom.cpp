@@ -210,7 +210,7 @@ namespace {
 constexpr double kMaxPhantomVoxels = 2e8;
 
 // Refuses, before anything is allocated, a grid that a margin or voxel size makes too large.
-void require_grid_size(const PhantomOptions& options, const AxisBox& box, const Eigen::Vector3d& spacing_mm) {
+void require_grid_size(const AxisBox& box, const Eigen::Vector3d& spacing_mm) {
   const Eigen::Vector3d n_voxels = ((box.max_mm - box.min_mm).array() / spacing_mm.array()).ceil();
   const double total = n_voxels.prod();
   require_option(total <= kMaxPhantomVoxels, "margin",
@@ -226,7 +226,7 @@ ImageGrid phantom_grid(const PhantomOptions& options, const Anatomy& anatomy,
   AxisBox box = anatomy.liver_box();
   box.min_mm.array() -= options.margin_mm;
   box.max_mm.array() += options.margin_mm;
-  require_grid_size(options, box, spacing_mm);
+  require_grid_size(box, spacing_mm);
   Eigen::Matrix3d direction = Eigen::Matrix3d::Identity();
   if (options.oblique) {
     const std::array<double, 9> d = oblique_direction();
