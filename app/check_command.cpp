@@ -1,8 +1,10 @@
 #include "app/check_command.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -11,6 +13,7 @@
 #include "graph/network.h"
 #include "inference/calibrate.h"
 #include "pipeline/error.h"
+#include "pipeline/format.h"
 #include "pipeline/options.h"
 #include "solver/inflow.h"
 #include "solver/parameters.h"
@@ -34,13 +37,16 @@ inline std::array<std::pair<FileKind, const char*>, 6> enum_names(FileKind /*tag
 struct CheckOptions {
   std::vector<fs::path> files;
   FileKind kind = FileKind::kAuto;
-  // An inflow file alone does not say its period; the solver takes it from the parameter file.
+  // An inflow file or a waveform target alone does not say its period; the solver takes it from the
+  // parameter file, and so does check from a parameter file given before them.
   std::optional<double> period_s;
 
   template <class Fields>
   void fields(Fields& f) {
     f("kind", kind, "what the files are (auto: from the name and contents)");
-    f("period_s", period_s, "cardiac period for inflow files, s (default: the last sample's time)");
+    f("period_s", period_s,
+      "cardiac period for inflow files and waveform targets, s (default: that of a parameter file given "
+      "before them; else an inflow's last sample time, and waveform periods unchecked)");
   }
 };
 
@@ -54,7 +60,7 @@ void check_network(const fs::path& file) {
 }
 
 // A case is valid when `run` would start it: the file, every stage's options (planning reads them
-// all) and each scenario's parameter and inflow files.
+// all) and each scenario's parameter, inflow and targets files (waveform targets against the period).
 void check_case(const fs::path& file) {
   const CaseFile c = read_case_file(file);
   const std::size_t n_tasks = plan_case(c).size();
@@ -63,6 +69,7 @@ void check_case(const fs::path& file) {
       solver::SolverParameters params = solver::read_parameters(inputs.params);
       if (inputs.period_s) params.flow.period_s = *inputs.period_s;
       solver::read_inflow(inputs.inflow, params.flow.period_s);
+      if (!inputs.targets.empty()) inference::read_targets(inputs.targets, params.flow.period_s);
     }
   }
   std::printf("%s: valid case '%s': entry point %s, %zu networks, %zu scenarios, %zu tasks, workspace %s\n",
@@ -70,13 +77,15 @@ void check_case(const fs::path& file) {
               c.scenarios.size(), n_tasks, c.workspace.c_str());
 }
 
-void check_params(const fs::path& file) {
+// Returns the period, for the inflow files and targets that follow.
+double check_params(const fs::path& file) {
   const solver::SolverParameters p = solver::read_parameters(file);
   std::printf(
       "%s: valid solver parameters: period %.4g s, %s wall, %s outlets, %zu vessel and %zu terminal "
       "overrides\n",
       file.c_str(), p.flow.period_s, options_detail::enum_name(p.wall.law).c_str(),
       options_detail::enum_name(p.outlet.kind).c_str(), p.vessel_walls.size(), p.terminal_outlets.size());
+  return p.flow.period_s;
 }
 
 void check_inflow(const fs::path& file, std::optional<double> period_s) {
@@ -90,10 +99,18 @@ void check_inflow(const fs::path& file, std::optional<double> period_s) {
               file.c_str(), samples.t_s.size(), inflow.period_s(), inflow.mean(), inflow.peak_magnitude());
 }
 
-void check_targets(const fs::path& file) {
-  const inference::TargetsFile targets = inference::read_targets(file);
-  std::printf("%s: valid calibration targets: %zu targets, %zu free parameters\n", file.c_str(),
-              targets.targets.size(), targets.free.size());
+void check_targets(const fs::path& file, std::optional<double> period_s) {
+  const inference::TargetsFile targets = inference::read_targets(file, period_s);
+  const bool has_waveform = std::any_of(targets.targets.begin(), targets.targets.end(),
+                                        [](const inference::Target& t) { return t.waveform.has_value(); });
+  std::string period_note;
+  if (has_waveform) {
+    period_note = period_s ? ", waveforms cover the period of " + format_number(*period_s) + " s"
+                           : " (waveform periods not checked: give the parameter file before the targets, or "
+                             "--period-s)";
+  }
+  std::printf("%s: valid calibration targets: %zu targets, %zu free parameters%s\n", file.c_str(),
+              targets.targets.size(), targets.free.size(), period_note.c_str());
 }
 
 // The kind of a TOML file, from its top-level sections.
@@ -129,18 +146,22 @@ FileKind kind_of(const fs::path& file) {
               "inflow .csv/.flow files; or give --kind)");
 }
 
-void check_file(const fs::path& file, const CheckOptions& options) {
+// Checks `file`; a parameter file sets `period_s` for the files after it, unless --period-s did.
+void check_file(const fs::path& file, const CheckOptions& options, std::optional<double>& period_s) {
   switch (options.kind == FileKind::kAuto ? kind_of(file) : options.kind) {
     case FileKind::kNetwork:
       return check_network(file);
     case FileKind::kCase:
       return check_case(file);
-    case FileKind::kParams:
-      return check_params(file);
+    case FileKind::kParams: {
+      const double period = check_params(file);
+      if (!options.period_s) period_s = period;
+      return;
+    }
     case FileKind::kInflow:
-      return check_inflow(file, options.period_s);
+      return check_inflow(file, period_s);
     case FileKind::kTargets:
-      return check_targets(file);
+      return check_targets(file, period_s);
     case FileKind::kAuto:
       break;
   }
@@ -157,7 +178,8 @@ void setup_check_command(CLI::App& app) {
       ->required();
   add_cli_options(app, *options);
   app.callback([options] {
-    for (const auto& file : options->files) check_file(file, *options);
+    std::optional<double> period_s = options->period_s;
+    for (const auto& file : options->files) check_file(file, *options, period_s);
   });
 }
 

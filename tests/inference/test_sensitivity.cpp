@@ -1,6 +1,6 @@
 // Global sensitivity through the inference machinery, against closed forms: the Ishigami function's
-// Sobol indices, the elementary effects of a linear model, mass conservation of the solver model, and
-// the same files from 1 and 2 MPI ranks.
+// Sobol indices, the elementary effects of a linear model, mass conservation of the solver model, the
+// solver model's outputs in any evaluation order, and the same files from 1 and 2 MPI ranks.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -8,12 +8,17 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
+#include <vector>
 
+#include "inference/evaluate.h"
+#include "inference/model.h"
 #include "inference/sensitivity.h"
 #include "pipeline/atomic_file.h"
 #include "pipeline/progress.h"
 #include "solver/inflow.h"
+#include "solver/parameters.h"
 #include "tests/inference/ishigami.h"
 #include "tests/solver/solver_test_util.h"
 
@@ -154,6 +159,45 @@ TEST_F(Sensitivity, OneAndTwoMpiRanksWriteIdenticalFiles) {
   EXPECT_NE(log.find("rank 1 of 2"), std::string::npos) << log;
   for (const char* name : {"samples.csv", "sobol.csv", "distributions.csv"}) {
     EXPECT_EQ(read_text_file(one / name), read_text_file(two / name)) << name;
+  }
+}
+
+// A sample's outputs depend on the sample only (inference/evaluate.h), so the order in which points are
+// evaluated, and which points one model instance has run before, cannot change them: the solver model's
+// outputs at four points, evaluated forwards on one instance and in a shuffled order on another (on 2
+// threads, so that runs overlap), are the same bits.
+TEST_F(Sensitivity, SolverOutputsDoNotDependOnTheEvaluationOrder) {
+  const Network network = solver::testing::three_vessel_tree();
+  const fs::path inflow_file = "sample_data/inflow/hlhs_portal_vein.csv";
+  const solver::SolverParameters params =
+      solver::read_parameters("sample_data/params/healthy_hlhs/portal_vein.toml");
+  const std::vector<ParameterKey> keys = {parse_parameter_key("outlet.lrr", "test", "key 0"),
+                                          parse_parameter_key("wall.k3_g_per_cm_s2", "test", "key 1")};
+  const std::vector<OutputQuantity> outputs = {{0, Location::kMid, Quantity::kPMean},
+                                               {0, Location::kMid, Quantity::kPPulse},
+                                               {1, Location::kDist, Quantity::kQMean}};
+  const auto make_model = [&] {
+    auto model =
+        std::make_unique<SolverModel>(network, params, "portal_vein.toml",
+                                      solver::read_inflow_samples(inflow_file), inflow_file, keys, outputs);
+    model->settings().min_steps_per_period = 2048;
+    model->settings().fixed_periods = 3;
+    return model;
+  };
+  const std::vector<std::vector<double>> points = {{30.0, 2e5}, {60.0, 8e5}, {45.0, 4e5}, {30.0, 8e5}};
+  const std::unique_ptr<SolverModel> forwards_model = make_model();
+  std::vector<std::vector<double>> forwards;
+  for (const std::vector<double>& x : points) forwards.push_back(forwards_model->evaluate(x));
+
+  const std::vector<std::size_t> shuffled = {2, 0, 3, 1};
+  std::vector<std::vector<double>> shuffled_points;
+  for (std::size_t i : shuffled) shuffled_points.push_back(points[i]);
+  const std::unique_ptr<SolverModel> shuffled_model = make_model();
+  const std::vector<Evaluation> evaluations =
+      evaluate_points(*shuffled_model, shuffled_points, 0, shuffled_points.size(), 2, "");
+  for (std::size_t j = 0; j < shuffled.size(); ++j) {
+    ASSERT_TRUE(evaluations[j].error.empty()) << evaluations[j].error;
+    EXPECT_EQ(evaluations[j].outputs, forwards[shuffled[j]]) << "point " << shuffled[j];
   }
 }
 

@@ -78,6 +78,28 @@ TEST_F(CheckCommand, BadFilesAreInputErrors) {
   EXPECT_EQ(run_hepaflow({"check", "--kind", "params", params.string()}), 0);
 }
 
+// A waveform target covers one period of the parameter file's: check compares them when the
+// parameter file comes first (or --period-s is given), as calibrate does, and says when it cannot.
+TEST_F(CheckCommand, WaveformTargetsAreCheckedAgainstTheParameterFilesPeriod) {
+  write("wave.csv", "t_s,p_mmHg\n0,9\n0.35,12\n0.7,9\n");
+  const fs::path targets =
+      write("targets.toml",
+            "[[target]]\nvessel = 0\nlocation = \"mid\"\nwaveform = \"wave.csv\"\n"
+            "sd = 0.5\npoints = 8\n[[free]]\nkey = \"outlet.lrr\"\nmin = 20\nmax = 100\n");
+  const fs::path matching = write("matching.toml", "[flow]\nperiod_s = 0.7\n");
+  const fs::path longer = write("longer.toml", "[flow]\nperiod_s = 0.9\n");
+  EXPECT_EQ(run_hepaflow({"check", matching.string(), targets.string()}), 0);
+  EXPECT_EQ(run_hepaflow({"check", "--period-s", "0.7", targets.string()}), 0);
+  const std::string error = stderr_of({"check", longer.string(), targets.string()});
+  EXPECT_NE(error.find("wave.csv"), std::string::npos) << error;
+  EXPECT_NE(error.find("T = 0.9 s"), std::string::npos) << error;
+  // Alone, the targets are valid but their period is unchecked, and check says so.
+  testing::internal::CaptureStdout();
+  EXPECT_EQ(run_hepaflow({"check", targets.string()}), 0);
+  const std::string summary = testing::internal::GetCapturedStdout();
+  EXPECT_NE(summary.find("waveform periods not checked"), std::string::npos) << summary;
+}
+
 // A bad option value is named as the user wrote it: the flag, or the case file's key when the case
 // file set it.
 TEST_F(CheckCommand, BadOptionValuesAreNamedAsWritten) {
