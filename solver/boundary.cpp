@@ -16,6 +16,8 @@ namespace {
 // so a few steps from the previous area reach round-off.
 constexpr int kMaxBoundaryIterations = 40;
 constexpr double kBoundaryTolerance = 1e-13;
+// The last Newton step of an equation whose next step would be below kBoundaryTolerance.
+constexpr double kLinearStep = 3e-7;
 
 }  // namespace
 
@@ -70,18 +72,20 @@ double apply_affine_outlet(VesselModel& v, double pa, double pb, double w1, doub
   double a = v.area[j];
   for (int it = 0; it < kMaxBoundaryIterations; ++it) {
     const double c = v.wave_speed(j, a, rho);
-    const double u = w1 - v.phi(j, a, rho);
+    const double u = w1 - law_phi_of_speed(v.law, c);
     const double residual = v.pressure(j, a) - pa - pb * a * u;
     const double slope = rho * c * c / a - pb * (u - c);
     double step = residual / slope;
     while (a - step <= 0.0) step *= 0.5;
-    a -= step;
-    if (std::abs(step) <= kBoundaryTolerance * a) {
-      const double q = a * (w1 - v.phi(j, a, rho));
-      v.area_next[j] = a;
+    // Newton converges quadratically: after a step below kLinearStep·A the next would be below
+    // kBoundaryTolerance·A, so the flow is taken along its slope dq/dA = u − c instead.
+    if (std::abs(step) <= kLinearStep * a) {
+      const double q = a * u - (u - c) * step;
+      v.area_next[j] = a - step;
       v.flow_next[j] = q;
       return q;
     }
+    a -= step;
   }
   fail(v, t_s, "the outlet condition did not converge");
 }

@@ -56,9 +56,13 @@ inline double squared_wave_speed(WallLaw law, double g, double rho, double area)
 }
 
 // Φ(A) of the Riemann invariants u ± Φ(A).
-inline double law_phi(WallLaw law, double g, double rho, double area) {
-  const double c = law_wave_speed(law, g, rho, area);
+// Φ from the wave speed c at the same area, for callers that have c already.
+inline double law_phi_of_speed(WallLaw law, double c) {
   return law == WallLaw::kOlufsen ? -4.0 * c : 4.0 * c;
+}
+
+inline double law_phi(WallLaw law, double g, double rho, double area) {
+  return law_phi_of_speed(law, law_wave_speed(law, g, rho, area));
 }
 
 enum class OutletEnd { kInlet, kOutlet };

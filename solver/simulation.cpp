@@ -809,12 +809,16 @@ class Run {
   // End volumes from the end flows, the flows through the ends into the period's means, the guards on
   // the new level; then it becomes the current one.
   void advance_level(double t_new) {
+    for (VesselModel& v : vessels_) conserve_end_volumes(v, dt_);
+    for (Junction& junction : junctions_) junction.balance_volumes();
     for (std::size_t k = 0; k < vessels_.size(); ++k) {
       VesselModel& v = vessels_[k];
-      conserve_end_volumes(v, dt_);
-      // The step's flux through each end, (q^n + q^{n+1})/2, as conserve_end_volumes counts it.
-      result_.vessels[k].mean_q_in += 0.5 * (v.flow.front() + v.flow_next.front());
-      result_.vessels[k].mean_q_out += 0.5 * (v.flow.back() + v.flow_next.back());
+      // The step's flux through each end, from its half cell's mass balance: (q^n + q^{n+1})/2 where
+      // conserve_end_volumes set the area, what balance_volumes moved it to at a junction.
+      const int n = v.n_points;
+      const double cell_rate = 0.5 * v.dx_cm / dt_;
+      result_.vessels[k].mean_q_in += cell_rate * (v.area_next[0] - v.area[0]) + v.flow_half[0];
+      result_.vessels[k].mean_q_out += v.flow_half[n - 2] - cell_rate * (v.area_next[n - 1] - v.area[n - 1]);
       check_new_level(v, t_new);
       v.area.swap(v.area_next);
       v.flow.swap(v.flow_next);

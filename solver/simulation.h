@@ -46,8 +46,9 @@ struct SimulationState {
   std::vector<double> steady_capacitor_pressure;  // per outlet, dyn/cm^2 (RCR; 0 otherwise)
   std::vector<int> outlet_vessels;                // ids of the vessels with an outlet, ascending
   std::vector<OutletState> outlets;               // in the order of outlet_vessels
-  std::vector<double> junction_pressure;          // per junction (parents in id order), dyn/cm^2
-  long step_idx = 0;                              // steps since t = 0 of the first run of the chain
+  // Per junction (parents in id order): its last two pressures, dyn/cm^2.
+  std::vector<std::array<double, 2>> junction_pressure;
+  long step_idx = 0;  // steps since t = 0 of the first run of the chain
 };
 
 struct SimulationOptions {
