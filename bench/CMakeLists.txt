@@ -56,3 +56,8 @@ target_link_libraries(bench_solver_accuracy PRIVATE hepaflow_solver hepaflow_pha
 # outside the repository) imported and solved, against openBF's own results (issue 17, docs/interop.md).
 add_executable(compare_openbf_reference compare_openbf_reference.cpp)
 target_link_libraries(compare_openbf_reference PRIVATE hepaflow_interop)
+
+# bench_sensitivity: `hepaflow sensitivity` on the 9-vessel case, samples per second on one core and
+# the speed-up from 1 to 2 MPI ranks (issue 18); it runs the hepaflow executable.
+add_executable(bench_sensitivity bench_sensitivity.cpp)
+add_dependencies(bench_sensitivity hepaflow)
