@@ -46,6 +46,17 @@ std::string format(double value) {
 
 namespace {
 
+// The largest magnitude a measured value or its sd may have, in the quantity's own unit (mmHg, mL/s,
+// dyn/cm²): a million of any of them is no measurement, and a value near the doubles' limit would
+// make χ² infinite and leave the optimiser without a single usable run.
+constexpr double kLargestMeasurement = 1e6;
+
+void require_measurement(double value, const std::filesystem::path& file, const std::string& item) {
+  require(std::isfinite(value) && std::abs(value) <= kLargestMeasurement, file, item,
+          format(value) + " is not a measurement (at most " + format(kLargestMeasurement) +
+              " in its unit: mmHg, mL/s or dyn/cm^2)");
+}
+
 // The values of a waveform file at phases i/n_points of its period, and its signal (from its column).
 struct ResampledWaveform {
   WaveformSignal signal = WaveformSignal::kPressure;
@@ -64,6 +75,7 @@ ResampledWaveform resample_waveform_file(const std::filesystem::path& csv, int n
   const std::vector<double> y = table.column_values(has_p ? "p_mmHg" : "q_ml_s", csv);
   require(t.size() >= 2, csv, "", "needs at least 2 rows (t = 0 and t = T)");
   auto row = [](std::size_t r) { return "row " + std::to_string(r + 1) + " (data rows counted from 1)"; };
+  for (std::size_t r = 0; r < y.size(); ++r) require_measurement(y[r], csv, row(r));
   for (std::size_t r = 1; r < t.size(); ++r) {
     require(t[r] > t[r - 1], csv, row(r),
             "t_s = " + format(t[r]) + " s does not increase (previous row " + format(t[r - 1]) + " s)");
@@ -108,7 +120,8 @@ std::vector<Target> read_waveform_target(const toml::table& entry, const std::fi
   base.output.vessel_id = toml_to<int>(entry.at("vessel"), file, item + ".vessel", {});
   base.output.location = toml_to<Location>(entry.at("location"), file, item + ".location", {});
   base.sd = toml_to<double>(entry.at("sd"), file, item + ".sd", {});
-  require(std::isfinite(base.sd) && base.sd > 0.0, file, item + ".sd", "must be positive");
+  require_measurement(base.sd, file, item + ".sd");
+  require(base.sd > 0.0, file, item + ".sd", "must be positive");
   const int n_points =
       entry.count("points") ? toml_to<int>(entry.at("points"), file, item + ".points", {}) : 20;
   require(n_points >= 2 && n_points <= 1000, file, item + ".points", "must be between 2 and 1000");
@@ -185,8 +198,9 @@ TargetsFile read_targets(const std::filesystem::path& file, std::optional<double
       require(entry.count(needed) == 1, file, item + "." + needed, "missing");
     target.value = toml_to<double>(entry.at("value"), file, item + ".value", {});
     target.sd = toml_to<double>(entry.at("sd"), file, item + ".sd", {});
-    require(std::isfinite(target.value), file, item + ".value", "must be finite");
-    require(std::isfinite(target.sd) && target.sd > 0.0, file, item + ".sd", "must be positive");
+    require_measurement(target.value, file, item + ".value");
+    require_measurement(target.sd, file, item + ".sd");
+    require(target.sd > 0.0, file, item + ".sd", "must be positive");
     targets.targets.push_back(target);
   }
   return targets;

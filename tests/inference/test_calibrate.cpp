@@ -232,6 +232,15 @@ TEST_F(Fixture, BadTargetsFilesNameTheFileAndTheEntry) {
       free + "[[target]]\nvessel = 0\nlocation = \"mid\"\nquantity = \"p_mean_mmHg\"\nvalue = 10\nsd = 0\n",
       "target[0].sd");
   expect_error(free, "target");
+  // Issue 16 (found by the bad-input sweep): a value of 1e300 made χ² infinite for every run, and
+  // calibrate failed drawing an empty convergence plot. A million in any quantity's unit is refused.
+  expect_error(
+      free +
+          "[[target]]\nvessel = 0\nlocation = \"mid\"\nquantity = \"p_mean_mmHg\"\nvalue = 1e300\nsd = 1\n",
+      "target[0].value");
+  expect_error(
+      free + "[[target]]\nvessel = 0\nlocation = \"mid\"\nquantity = \"q_mean_ml_s\"\nvalue = 1\nsd = 2e6\n",
+      "target[0].sd");
 }
 
 }  // namespace
