@@ -55,15 +55,19 @@ struct SobolEstimate {
 SobolEstimate estimate(const std::vector<double>& f_a, const std::vector<double>& f_b,
                        const std::vector<double>& f_ab, const std::vector<std::size_t>& rows) {
   const auto n = static_cast<double>(rows.size());
-  double sum = 0.0, sum_sq = 0.0, s1 = 0.0, st = 0.0;
+  double sum = 0.0;
+  for (std::size_t r : rows) sum += f_a[r] + f_b[r];
+  const double mean = sum / (2.0 * n);
+  // Centred on the mean: the first-order estimator's expectation does not change (E[f_ABi − f_A] = 0),
+  // but its variance does, by mean²/V, which for a pressure of 88 ± 2 mmHg is 2000 times; and the
+  // variance from Σ(f − mean)², not E[f²] − mean², which would cancel to a few digits.
+  double variance_sum = 0.0, s1 = 0.0, st = 0.0;
   for (std::size_t r : rows) {
-    sum += f_a[r] + f_b[r];
-    sum_sq += f_a[r] * f_a[r] + f_b[r] * f_b[r];
-    s1 += f_b[r] * (f_ab[r] - f_a[r]);
+    variance_sum += (f_a[r] - mean) * (f_a[r] - mean) + (f_b[r] - mean) * (f_b[r] - mean);
+    s1 += (f_b[r] - mean) * (f_ab[r] - f_a[r]);
     st += (f_a[r] - f_ab[r]) * (f_a[r] - f_ab[r]);
   }
-  const double mean = sum / (2.0 * n);
-  const double variance = sum_sq / (2.0 * n) - mean * mean;
+  const double variance = variance_sum / (2.0 * n);
   if (!(variance > 0.0)) return {0.0, 0.0};  // a constant output: no parameter explains anything
   return {s1 / n / variance, st / (2.0 * n) / variance};
 }

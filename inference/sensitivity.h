@@ -4,7 +4,8 @@
 // Sobol (variance-based): Saltelli's design on a Sobol low-discrepancy sequence (Boost.Random), N base
 // points of dimension 2k split into matrices A and B, and k matrices A_B^(i) (A with column i from B):
 // N(k + 2) evaluations. With f_A, f_B, f_ABi the outputs and V the variance of f over A and B,
-//   first order  S_i  = (1/N) Σ f_B (f_ABi − f_A) / V          (Saltelli et al. 2010, eq. (b) of table 2)
+//   first order  S_i  = (1/N) Σ (f_B − f̄) (f_ABi − f_A) / V    (Saltelli et al. 2010, eq. (b) of table 2,
+//                                                               centred on the mean f̄ of f_A and f_B)
 //   total        ST_i = (1/2N) Σ (f_A − f_ABi)² / V            (Jansen 1999)
 // with 95 % bootstrap confidence intervals (the half-width of the 2.5–97.5 % percentile interval over
 // resamples of the N rows).

@@ -11,3 +11,5 @@ if(HEPAFLOW_BUILD_TESTS)
   target_compile_definitions(test_sensitivity PRIVATE ISHIGAMI_EXE="$<TARGET_FILE:ishigami_sensitivity>")
   add_dependencies(test_sensitivity ishigami_sensitivity)
 endif()
+hepaflow_add_test(test_sensitivity_phantom SOURCES test_sensitivity_phantom.cpp
+                  LINKS hepaflow_inference hepaflow_phantom LABELS inference phantom)
