@@ -14,6 +14,7 @@
 #include "pipeline/atomic_file.h"
 #include "pipeline/csv.h"
 #include "pipeline/error.h"
+#include "pipeline/format.h"
 #include "pipeline/manifest.h"
 #include "pipeline/options.h"
 
@@ -205,9 +206,16 @@ void summarise_tissue_and_flow(const std::vector<Point3>& tissue, const std::vec
   summary.tissue_volume_ml = static_cast<double>(tissue.size()) * summary.voxel_volume_mm3 * kMlPerMm3;
   summary.total_flow_ml_s = sum_of_flows(networks);
   summary.reference_flow_ml_s = options.reference_flow_ml_s.value_or(summary.total_flow_ml_s);
-  require(summary.reference_flow_ml_s > 0.0,
-          "perfuse: the total terminal flow is not positive, so it cannot normalise flows: give "
-          "--reference-flow-ml-s");
+  if (!(summary.reference_flow_ml_s > 0.0)) {
+    // Name the terminal files whose flows were summed (one when there is one network).
+    std::string files;
+    for (const TerminalSet& set : networks) files += (files.empty() ? "" : ", ") + set.file.string();
+    const std::filesystem::path file = networks.size() == 1 ? networks.front().file : std::filesystem::path{};
+    throw Error(file, "q_mean_ml_s",
+                "the terminals' flows add up to " + format_number(summary.total_flow_ml_s) + " mL/s" +
+                    (networks.size() == 1 ? "" : " over " + files) +
+                    ", not a positive flow to normalise them by: give --reference-flow-ml-s");
+  }
 }
 
 // The point arrays of the combined map (every point fed by the nearest outlet of any network).

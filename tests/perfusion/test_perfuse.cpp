@@ -211,6 +211,19 @@ TEST(Perfuse, ClearErrorsForMissingOrMismatchedInputs) {
   PerfuseOptions bad = c.options;
   bad.reference_flow_ml_s = -1.0;
   EXPECT_THROW(bad.check(), Error);
+
+  // Flows that add up to nothing cannot be normalised: the error names the terminal file and the sum
+  // (issue 16: it named neither).
+  TerminalSet still = c.portal;
+  for (Terminal& t : still.terminals) t.q_mean_ml_s = 0.0;
+  write_terminals(c.dir.path() / "still.csv", still);
+  PerfuseInputs no_flow = c.inputs;
+  no_flow.terminals = {(c.dir.path() / "still.csv").string()};
+  PerfuseOptions from_flows = c.options;
+  from_flows.reference_flow_ml_s.reset();
+  const std::string flow_error = test::error_of([&] { run_perfuse(no_flow, from_flows); });
+  EXPECT_NE(flow_error.find("still.csv"), std::string::npos) << flow_error;
+  EXPECT_NE(flow_error.find("add up to 0 mL/s"), std::string::npos) << flow_error;
 }
 
 TEST(Kl, ComparesPerfuseFoldersAsInThePapersTable) {
