@@ -3,7 +3,8 @@
 // networks (hepaflow phantom, default options) to periodicity. Prints the
 // time per period and where it goes (set-up incl. impulse responses, interior, junctions, outlets incl.
 // convolution, other); with --tables also (c) paper-style tables (its tables 4-6) of the root vessel for
-// the four parameter sets. Run: build/bench/bench_solver [--tables] [sample_data folder]
+// the four parameter sets; with --large also (d) a 919-vessel tree with 460 outlets.
+// Run: build/bench/bench_solver [--tables] [--large] [sample_data folder]
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -55,11 +56,13 @@ void report(const char* name, const Network& network, const SimulationResult& r,
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool tables = false;
+  bool tables = false, large = false;
   std::filesystem::path data = "sample_data";
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--tables") {
       tables = true;
+    } else if (std::string(argv[i]) == "--large") {
+      large = true;
     } else {
       data = argv[i];
     }
@@ -108,6 +111,16 @@ int main(int argc, char** argv) {
   report("(b) hepatic artery to periodicity", artery, ra, cpu_ha);
   std::printf("(b) both networks: CPU %.3f s, wall %.3f s\n", cpu_pv + cpu_ha,
               rp.wall_time_s + ra.wall_time_s);
+
+  // (d) A tree the size of the 826-vessel pulmonary tree: 919 vessels and 460 structured-tree
+  // outlets grown by Murray's law from a 6 mm portal trunk, healthy HLHS portal parameters, to
+  // periodicity (run with OMP_NUM_THREADS=1 for one core; the set-up's outlets are built in parallel).
+  if (large) {
+    const Network tree = testing::murray_tree("large", 0.6, 459);
+    double cpu = 0.0;
+    const SimulationResult r = timed(cpu, [&] { return simulate(tree, pv, pv_inflow); });
+    report("(d) 919-vessel tree to periodicity", tree, r, cpu);
+  }
   if (!tables) return 0;
 
   // (c) The root vessel of each tree under the paper's four parameter sets (HLHS inflows for the HLHS
