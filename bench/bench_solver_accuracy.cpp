@@ -12,6 +12,8 @@
 // Run: build/bench/bench_solver_accuracy [sample_data] [--reference 40] [--grid K:m[:min_points[:Z[:cfl]]]
 // ...]
 //      [--periodicity-tolerance 1e-3] [--case portal]
+//      [--network N.network.json --params P.toml --inflow Q.csv]   (a further case, e.g. a real tree;
+//      --case N.network.json runs only it)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -169,9 +171,17 @@ int main(int argc, char** argv) {
     double cfl = 0.0;
   };
   std::vector<GridSpec> extra_grids;
+  // A network of the user's (a real tree) with its parameter and inflow files, as a further case.
+  std::filesystem::path network_file, params_file, inflow_file;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
-    if (arg == "--reference" && i + 1 < argc) {
+    if (arg == "--network" && i + 1 < argc) {
+      network_file = argv[++i];
+    } else if (arg == "--params" && i + 1 < argc) {
+      params_file = argv[++i];
+    } else if (arg == "--inflow" && i + 1 < argc) {
+      inflow_file = argv[++i];
+    } else if (arg == "--reference" && i + 1 < argc) {
       reference_points_per_cm = std::stod(argv[++i]);
     } else if (arg == "--case" && i + 1 < argc) {
       only_case = argv[++i];
@@ -212,6 +222,13 @@ int main(int argc, char** argv) {
     p.numerics.grid = GridSpacing::kWavelength;
     cases.push_back({std::string("phantom ") + tree, portal ? trees.portal_vein : trees.hepatic_artery, p,
                      read_inflow(data / inflow, p.flow.period_s)});
+  }
+
+  if (!network_file.empty()) {
+    SolverParameters p = read_parameters(params_file);
+    p.numerics.grid = GridSpacing::kWavelength;
+    cases.push_back({network_file.filename().string(), read_network(network_file), p,
+                     read_inflow(inflow_file, p.flow.period_s)});
   }
 
   for (Case& c : cases) {

@@ -1,9 +1,9 @@
 // Boundary points of a vessel: the Riemann invariant that leaves the vessel through an end is traced
-// back along its characteristic to the previous time level (linear interpolation at the foot, friction
-// integrated with one Euler step), and combined there with one physical condition (prescribed flow,
-// an outlet's p = a + b·q, or a junction). Invariants u ± Φ(A) as in solver/model.h; CGS units.
+// back along its characteristic to the previous time level (linear interpolation at the foot, its
+// sources integrated with one Euler step), and combined there with one physical condition (prescribed
+// flow, an outlet's p = a + b·q, or a junction). Invariants u ± Φ(A) as in solver/model.h; CGS units.
+// In a tapered vessel the characteristic relation is taken in pressure and velocity (boundary.cpp).
 // Reference: Alastruey et al., J Biomech 2009 ("characteristic extrapolation"); Olufsen et al. 2000.
-// The taper's contribution to dW/dt over one step is neglected (it is zero for uniform vessels).
 #pragma once
 
 #include "solver/model.h"
@@ -11,8 +11,10 @@
 namespace hepaflow::solver {
 
 // The invariant leaving through `end` at the new time level: W1 = u + Φ at the outlet, W2 = u − Φ at
-// the inlet. An Error naming the vessel and `t_s` if the flow there is not subcritical (|u| ≥ c); a
-// CflViolation (solver/model.h) if the foot lies beyond the first cell.
+// the inlet. Call it once lax_wendroff_interior has stepped the vessel's interior for that level: a
+// tapered vessel's boundary reads the end pressures that step recorded. An Error naming the vessel and
+// `t_s` if the flow there is not subcritical (|u| ≥ c); a CflViolation (solver/model.h) if the foot
+// lies beyond the first cell.
 double outgoing_invariant(const VesselModel& vessel, OutletEnd end, double dt_s, double rho, double t_s);
 
 // Sets the inlet point (j = 0) of `vessel` at the new level from the prescribed flow q and W2.

@@ -18,6 +18,7 @@
 // profile −K_R·q/A, K_R = 2π(γ+2)ν (γ = 2: Poiseuille, 8πν).
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <memory>
 #include <vector>
@@ -97,11 +98,16 @@ struct VesselModel {
   // At grid points j = 0..n−1 and half points j+1/2, j = 0..n−2.
   std::vector<double> r0, f, s0, g, dgdx, dfdx;
   std::vector<double> fh, s0h, gh, dgdxh, dfdxh;
+  // ln(s0_{j+1}/s0_j), the same for every interval of the exponential taper (0: a uniform vessel).
+  double s0_log_step = 0.0;
+  // p at points 0, 1, n−2 and n−1 of the current level, recorded by the interior step
+  // (lax_wendroff_interior) for the boundary points of the same step.
+  std::array<double, 4> end_pressures{};
 
   // State at time level n, and the next level being computed.
   std::vector<double> area, flow, area_next, flow_next;
   // Work arrays of the Lax–Wendroff step (no allocation per step).
-  std::vector<double> flux, source, area_half, flow_half;
+  std::vector<double> flux, source, pressure_work, area_half, flow_half;
 
   double pressure(int j, double a) const { return law_pressure(law, f[j], s0[j], p0, a); }
   double wave_speed(int j, double a, double rho) const { return law_wave_speed(law, g[j], rho, a); }

@@ -161,10 +161,12 @@ struct NumericsParameters {
   int min_points = 5;           // fewest grid points of a vessel (short vessels)
   double cfl = 0.5;             // Δt = cfl·min(Δx/c0) at the reference state, rounded so T/Δt is whole
   // Structured trees: Z(ω) at every harmonic up to twice this, above at a relative spacing of 1/this
-  // and interpolated (structured_tree_impulse_response); 0 evaluates all N/2 + 1. About a hundred tree
-  // evaluations per outlet instead of thousands, with every harmonic of the grid's 20 exact; the
-  // periodic solution agrees with that of every harmonic to 1e-5 (bench/bench_solver_accuracy.cpp).
-  int impedance_harmonics = 16;
+  // and interpolated (structured_tree_impulse_response); 0 evaluates all N/2 + 1. About fifty tree
+  // evaluations per outlet instead of thousands, the first 16 harmonics exact; the periodic solution
+  // agrees with that of 16 (every harmonic of the grid's 20 exact) to 2e-5 of the range on the
+  // 9-vessel case, the phantom's trees and a real portal vein, and its set-up takes a third less
+  // (bench/bench_solver_accuracy.cpp --grid 20:10:5:8).
+  int impedance_harmonics = 8;
   double periodicity_tolerance = 1e-3;  // max|p_k − p_{k−1}| at the inlet over the pulse pressure
   // ... and the volume the network stored over the period, over the volume that flowed in: periodic
   // means that outflow equals inflow to this fraction.

@@ -88,7 +88,7 @@ VesselModel make_vessel(const Vessel& vessel, const SolverParameters& params) {
   };
   const auto un = static_cast<std::size_t>(n);
   for (auto* a : {&v.r0, &v.f, &v.s0, &v.g, &v.dgdx, &v.dfdx, &v.area, &v.flow, &v.area_next, &v.flow_next,
-                  &v.flux, &v.source}) {
+                  &v.flux, &v.source, &v.pressure_work}) {
     a->assign(un, 0.0);
   }
   for (auto* a : {&v.fh, &v.s0h, &v.gh, &v.dgdxh, &v.dfdxh, &v.area_half, &v.flow_half})
@@ -102,6 +102,7 @@ VesselModel make_vessel(const Vessel& vessel, const SolverParameters& params) {
     }
     v.area[j] = v.s0[j] * v.s0[j];
   }
+  v.s0_log_step = log_ratio * v.dx_cm;
   return v;
 }
 

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <numbers>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pipeline/atomic_file.h"
@@ -134,6 +135,46 @@ TEST_F(SolverGrid, DefaultGridAgreesWithRefinedGrid) {
   // The accuracy requirement for the default grid: 0.5% RMS of the range of p and q at every
   // vessel's three points (measured here: about a third of that).
   EXPECT_LT(difference, 5e-3);
+}
+
+// A tapered vessel in steady flow into a resistance, on the default grid (a dozen intervals, set by the
+// taper rule) against 80 points per cm: narrowing and widening, both wall laws. At the outlet the
+// pressure is R·q, the outlet's own relation, and along the vessel the coarse grid's pressures are
+// the fine grid's. The characteristic in A (before this was measured on real portal trees) put the
+// narrowing vessel's outlet 0.16 mmHg (2.2%) below R·q and its whole pressure 0.065-0.11 mmHg low;
+// in pressure and velocity it is off by 0.0015 mmHg (2e-4). Tolerance 1e-3 of R·q (7.5 mmHg): five
+// times that, and twenty times below the old error.
+TEST_F(SolverGrid, TaperedVesselsKeepTheirSteadyPressureOnTheDefaultGrid) {
+  for (const WallLaw law : {WallLaw::kOlufsen, WallLaw::kSqrtArea}) {
+    for (const auto& [r_in, r_out] : {std::pair{0.404, 0.265}, std::pair{0.265, 0.404}}) {
+      SolverParameters p;
+      p.wall.law = law;
+      p.outlet.kind = OutletKind::kResistance;
+      p.outlet.resistance_dyn_s_per_cm5 = 20000.0;
+      const double q = 0.5;  // mL/s
+      const Network network = testing::single_vessel(3.46, r_in, r_out);
+      const InflowWaveform inflow = InflowWaveform::constant(q, p.flow.period_s);
+      const SimulationResult coarse = simulate(network, p, inflow);
+      SolverParameters refined = p;
+      refined.numerics.grid = GridSpacing::kPointsPerCm;
+      refined.numerics.points_per_cm = 80.0;
+      const SimulationResult fine = simulate(network, refined, inflow);
+      ASSERT_LE(coarse.plan.n_points, 15);
+      const double outlet_p = p.outlet.resistance_dyn_s_per_cm5 * q;
+      const std::string what = std::string(law == WallLaw::kOlufsen ? "olufsen" : "sqrt_area") + ", r " +
+                               std::to_string(r_in) + " -> " + std::to_string(r_out);
+      const auto mean_p = [](const SimulationResult& r, int where) {
+        const std::vector<double>& series = r.vessels[0].series[static_cast<std::size_t>(where)].p;
+        double sum = 0.0;
+        for (double x : series) sum += x;
+        return sum / static_cast<double>(series.size());
+      };
+      EXPECT_NEAR(mean_p(coarse, 2), outlet_p, 1e-3 * outlet_p) << what;
+      for (int where = 0; where < 3; ++where)
+        EXPECT_NEAR(mean_p(coarse, where), mean_p(fine, where), 1e-3 * outlet_p)
+            << what << ", point " << where;
+    }
+  }
 }
 
 fs::path temp_file(const std::string& name) {

@@ -104,9 +104,8 @@ TEST_F(SolverMassBalance, TaperHeavyTreeWithEveryOutletKind) {
       p.outlet.c_cm5_per_dyn = 1e-6;
       p.outlet.tree.r_min_cm = 0.02;
       p.outlet.tree.lrr = 20.0;
-      // On the uniform grid: on the wavelength grid this tree blows up and is run again on the uniform
-      // one anyway (ARunThatBlowsUpOnTheWavelengthGridIsMadeAgainOnTheUniformGrid), which only doubles
-      // the cost of this test.
+      // On the uniform grid, where this tree reaches periodicity in half the time of the wavelength
+      // grid (TheTaperHeavyTreeRunsOnTheWavelengthGrid runs it there).
       p.numerics.grid = GridSpacing::kPointsPerCm;
       const SimulationResult r = simulate(network, p, pulsatile_inflow(4.0, p.flow.period_s));
       expect_conserved(network, r,
@@ -116,10 +115,13 @@ TEST_F(SolverMassBalance, TaperHeavyTreeWithEveryOutletKind) {
   }
 }
 
-TEST_F(SolverMassBalance, ARunThatBlowsUpOnTheWavelengthGridIsMadeAgainOnTheUniformGrid) {
-  // The taper-heavy tree with RCR outlets turns supercritical at a terminal's outlet within its first
-  // period on the wavelength grid (an open problem of that grid's long intervals in tapered vessels;
-  // the uniform 10 points per cm runs it): simulate runs it again on the uniform grid and says so.
+TEST_F(SolverMassBalance, TheTaperHeavyTreeRunsOnTheWavelengthGrid) {
+  // The taper-heavy tree with RCR outlets turned supercritical at a terminal's outlet within its first
+  // period on the wavelength grid, even with the taper rule's intervals, and was run again on the
+  // uniform grid (simulate's grid fallback, which stays for runs that blow up). The cause was the
+  // boundary characteristic written in A with the foot's area interpolated linearly in a tapering
+  // r0(x) (solver/boundary.cpp); in pressure and velocity the tree runs on the wavelength grid, even
+  // without the taper rule (5 points for a vessel narrowing to 60%), and conserves mass.
   const Network network = murray_tree("tapered", 0.5, 7, 12.0, 0.6);
   SolverParameters p = parameters(WallLaw::kOlufsen, OutletKind::kRcr);
   p.outlet.r1_dyn_s_per_cm5 = 20000.0;
@@ -127,12 +129,13 @@ TEST_F(SolverMassBalance, ARunThatBlowsUpOnTheWavelengthGridIsMadeAgainOnTheUnif
   p.outlet.c_cm5_per_dyn = 1e-6;
   SimulationOptions no_fallback;
   no_fallback.grid_fallback = false;
-  EXPECT_THROW(simulate(network, p, pulsatile_inflow(4.0, p.flow.period_s), no_fallback), Error);
-  const SimulationResult r = simulate(network, p, pulsatile_inflow(4.0, p.flow.period_s));
-  ASSERT_FALSE(r.plan.warnings.empty());
-  EXPECT_NE(r.plan.warnings.back().find("ran again on the uniform grid"), std::string::npos)
-      << r.plan.warnings.back();
-  expect_conserved(network, r, "tapered tree after the fallback");
+  for (const double max_taper : {0.05, 0.0}) {
+    p.numerics.max_taper_per_interval = max_taper;
+    const SimulationResult r = simulate(network, p, pulsatile_inflow(4.0, p.flow.period_s), no_fallback);
+    EXPECT_TRUE(r.plan.warnings.empty()) << r.plan.warnings.front();
+    expect_conserved(network, r,
+                     "tapered tree on the wavelength grid, max taper " + std::to_string(max_taper));
+  }
 }
 
 TEST_F(SolverMassBalance, IdentityHoldsInEveryPeriodNotOnlyWhenPeriodic) {
