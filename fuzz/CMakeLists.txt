@@ -36,7 +36,8 @@ find_package(CGAL 5.5 REQUIRED)
 add_library(fuzz_core STATIC
   ${HEPAFLOW_ROOT}/pipeline/error.cpp ${HEPAFLOW_ROOT}/pipeline/atomic_file.cpp
   ${HEPAFLOW_ROOT}/pipeline/progress.cpp ${HEPAFLOW_ROOT}/pipeline/options.cpp
-  ${HEPAFLOW_ROOT}/pipeline/csv.cpp ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_input.cpp)
+  ${HEPAFLOW_ROOT}/pipeline/csv.cpp ${HEPAFLOW_ROOT}/pipeline/declared_counts.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_input.cpp)
 target_include_directories(fuzz_core PUBLIC ${HEPAFLOW_ROOT})
 target_link_libraries(fuzz_core PUBLIC nlohmann_json::nlohmann_json toml11::toml11 CLI11::CLI11)
 

@@ -174,6 +174,49 @@ class Builder {
     return result;
   }
 
+  // The arc of `member`'s path from its start in the group to its end.
+  double remaining_arc(const Member& member) const {
+    const Path& path = paths_[member.path_idx];
+    return path.cumulative.back() - path.cumulative[member.start_idx];
+  }
+
+  // Adds each leaving path to the first daughter (past the reference's) whose first path it still
+  // runs with beyond merge_arc, or makes it a daughter of its own. No pair runs together farther than
+  // its shorter path reaches (leave() never says more), so a path that ends within merge_arc joins no
+  // daughter and takes in no path: it is compared with none. Without that, the paths of a centerline
+  // file whose many lines end together (duplicated lines, a comb of stubs at one junction) were each
+  // compared with every daughter made so far, quadratic in the number of lines.
+  void group_leaving(const std::vector<Member>& group, const std::vector<std::size_t>& leaving,
+                     double merge_arc, std::vector<std::vector<Member>>& daughters) {
+    std::vector<std::size_t> open_daughters;  // those whose first path reaches beyond merge_arc
+    for (std::size_t i : leaving) {
+      const Member& member = group[i];
+      if (remaining_arc(member) <= merge_arc) {
+        daughters.push_back({member});
+        continue;
+      }
+      const std::optional<std::size_t> joined =
+          daughter_running_with(member, open_daughters, merge_arc, daughters);
+      if (joined) {
+        daughters[*joined].push_back(member);
+      } else {
+        open_daughters.push_back(daughters.size());
+        daughters.push_back({member});
+      }
+    }
+  }
+
+  // The first of `candidates` whose first path runs with `member` beyond merge_arc.
+  std::optional<std::size_t> daughter_running_with(const Member& member,
+                                                   const std::vector<std::size_t>& candidates,
+                                                   double merge_arc,
+                                                   const std::vector<std::vector<Member>>& daughters) {
+    for (std::size_t d : candidates) {
+      if (separate(daughters[d].front(), member, merge_arc).arc > merge_arc) return d;
+    }
+    return std::nullopt;
+  }
+
   // The index on `member`'s path nearest to `point`, not before its start.
   std::size_t index_near(const Member& member, const Eigen::Vector3d& point, double arc_hint) const {
     const Path& path = paths_[member.path_idx];
@@ -234,16 +277,7 @@ class Builder {
         leaving.push_back(i);
       }
     }
-    for (std::size_t i : leaving) {
-      bool placed = false;
-      for (std::size_t d = 1; d < daughters.size() && !placed; ++d) {
-        if (separate(daughters[d].front(), group[i], merge_arc).arc > merge_arc) {
-          daughters[d].push_back(group[i]);
-          placed = true;
-        }
-      }
-      if (!placed) daughters.push_back({group[i]});
-    }
+    group_leaving(group, leaving, merge_arc, daughters);
 
     const Eigen::Vector3d junction = from_ref[first_idx].junction;
     const std::size_t ref_junction_idx = index_near(ref, junction, s_min);

@@ -22,6 +22,7 @@
 
 #include "pipeline/atomic_file.h"
 #include "pipeline/csv.h"
+#include "pipeline/declared_counts.h"
 #include "pipeline/error.h"
 #include "pipeline/vtk_files.h"
 
@@ -48,6 +49,8 @@ std::vector<Point3> read_ply_points(const std::filesystem::path& file) {
   if (reader->CanReadFile(file.c_str()) == 0) {
     throw Error(file, "header", "not a readable PLY file (bad magic line or header)");
   }
+  // VTK's reader makes up the vertices a cut-short file does not hold.
+  check_ply_element_counts(file);
   reader->SetFileName(file.c_str());
   reader->Update();
   return points_of(reader->GetOutput());

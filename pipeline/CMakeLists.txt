@@ -1,7 +1,7 @@
 configure_file(version.h.in ${PROJECT_BINARY_DIR}/pipeline/version.h @ONLY)
 
 hepaflow_add_library(hepaflow_core
-  SOURCES error.cpp atomic_file.cpp progress.cpp options.cpp csv.cpp manifest.cpp command.cpp
+  SOURCES error.cpp atomic_file.cpp progress.cpp options.cpp csv.cpp manifest.cpp command.cpp declared_counts.cpp
   LINKS nlohmann_json::nlohmann_json toml11::toml11 CLI11::CLI11 OpenSSL::Crypto)
 
 # VTK file helpers, kept apart so that stages without VTK do not pull it in.

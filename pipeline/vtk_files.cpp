@@ -8,6 +8,7 @@
 #include <vtkXMLPolyDataWriter.h>
 
 #include "pipeline/atomic_file.h"
+#include "pipeline/declared_counts.h"
 #include "pipeline/error.h"
 
 namespace hepaflow {
@@ -57,6 +58,8 @@ vtkSmartPointer<vtkPolyData> read_polydata(const std::filesystem::path& file) {
     auto reader = vtkSmartPointer<vtkPolyDataReader>::New();
     reader->SetFileName(file.c_str());
     if (reader->IsFilePolyData() == 0) throw Error(file, "", "not a legacy VTK polydata file");
+    // VTK's legacy reader fills missing points with zeros and crashes on missing cells.
+    check_legacy_vtk_counts(file);
     reader->Update();
     polydata = reader->GetOutput();
   } else {

@@ -13,19 +13,17 @@
 #include <assimp/Importer.hpp>
 #include <bit>
 #include <cctype>
-#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <map>
 #include <optional>
 #include <regex>
 #include <sstream>
-#include <string_view>
 
 #include "pipeline/atomic_file.h"
+#include "pipeline/declared_counts.h"
 #include "pipeline/error.h"
 #include "pipeline/options.h"
 #include "pipeline/vtk_files.h"
@@ -136,199 +134,6 @@ void append_node(const aiScene& scene, const aiNode& node, const aiMatrix4x4& pa
   }
   for (unsigned c = 0; c < node.mNumChildren; ++c)
     append_node(scene, *node.mChildren[c], file_from_node, raw);
-}
-
-// --- PLY element counts ------------------------------------------------------------------------
-// assimp reads a PLY whose header declares more vertices or faces than its body holds without a
-// word (the missing ones come out as copies of others), so the body is first walked against the
-// header: every element instance must be complete, ASCII or binary.
-
-struct PlyProperty {
-  std::size_t value_bytes = 0;       // a scalar's size, or a list item's size
-  std::size_t list_count_bytes = 0;  // the size of a list's length; 0 for a scalar
-};
-
-struct PlyElement {
-  std::string name;
-  std::uint64_t n_declared = 0;
-  std::vector<PlyProperty> properties;
-};
-
-struct PlyLayout {
-  std::string format;  // ascii, binary_little_endian or binary_big_endian
-  std::vector<PlyElement> elements;
-  std::size_t body_offset = 0;  // first byte after the end_header line
-};
-
-std::size_t ply_type_bytes(const std::string& type) {
-  static const std::map<std::string, std::size_t> kBytes = {
-      {"char", 1},  {"uchar", 1},   {"int8", 1},   {"uint8", 1},  {"short", 2}, {"ushort", 2},
-      {"int16", 2}, {"uint16", 2},  {"int", 4},    {"uint", 4},   {"int32", 4}, {"uint32", 4},
-      {"float", 4}, {"float32", 4}, {"double", 8}, {"float64", 8}};
-  const auto it = kBytes.find(type);
-  return it == kBytes.end() ? 0 : it->second;
-}
-
-// The header's elements, or none when the header is not one this walk understands (assimp then
-// judges the file itself).
-std::optional<PlyLayout> parse_ply_header(const std::string& bytes) {
-  PlyLayout layout;
-  std::size_t line_start = 0;
-  while (line_start < bytes.size()) {
-    const std::size_t line_end = bytes.find('\n', line_start);
-    if (line_end == std::string::npos) return std::nullopt;
-    std::string text = bytes.substr(line_start, line_end - line_start);
-    if (!text.empty() && text.back() == '\r') text.pop_back();
-    std::istringstream line(text);
-    line_start = line_end + 1;
-    std::string keyword;
-    line >> keyword;
-    if (keyword == "end_header") {
-      layout.body_offset = line_start;
-      return layout.format.empty() ? std::nullopt : std::optional<PlyLayout>(layout);
-    }
-    if (keyword == "format") {
-      line >> layout.format;
-    } else if (keyword == "element") {
-      PlyElement element;
-      if (!(line >> element.name >> element.n_declared)) return std::nullopt;
-      layout.elements.push_back(element);
-    } else if (keyword == "property") {
-      std::string type;
-      line >> type;
-      PlyProperty property;
-      if (type == "list") {
-        std::string count_type, item_type;
-        line >> count_type >> item_type;
-        property.list_count_bytes = ply_type_bytes(count_type);
-        property.value_bytes = ply_type_bytes(item_type);
-        if (property.list_count_bytes == 0) return std::nullopt;
-      } else {
-        property.value_bytes = ply_type_bytes(type);
-      }
-      if (property.value_bytes == 0 || layout.elements.empty()) return std::nullopt;
-      layout.elements.back().properties.push_back(property);
-    }
-  }
-  return std::nullopt;
-}
-
-// Reads element instances from an ASCII body: one token per scalar, a length then that many tokens
-// per list.
-class PlyAsciiBody {
- public:
-  PlyAsciiBody(const std::string& bytes, std::size_t offset) : bytes_(bytes), position_(offset) {}
-
-  bool read_instance(const std::filesystem::path& file, const PlyElement& element,
-                     std::uint64_t instance_idx) {
-    for (const PlyProperty& property : element.properties) {
-      std::string_view token;
-      if (!next_token(token)) return false;
-      if (property.list_count_bytes == 0) continue;
-      std::uint64_t n_items = 0;
-      const auto [end, error] = std::from_chars(token.data(), token.data() + token.size(), n_items);
-      require(error == std::errc() && end == token.data() + token.size(), file,
-              "element " + element.name + " " + std::to_string(instance_idx),
-              "list length '" + std::string(token) + "' is not a non-negative integer");
-      for (std::uint64_t item_idx = 0; item_idx < n_items; ++item_idx) {
-        if (!next_token(token)) return false;
-      }
-    }
-    return true;
-  }
-
- private:
-  bool next_token(std::string_view& token) {
-    const auto is_space = [](char c) { return std::isspace(static_cast<unsigned char>(c)) != 0; };
-    while (position_ < bytes_.size() && is_space(bytes_[position_])) ++position_;
-    if (position_ == bytes_.size()) return false;
-    const std::size_t start = position_;
-    while (position_ < bytes_.size() && !is_space(bytes_[position_])) ++position_;
-    token = std::string_view(bytes_).substr(start, position_ - start);
-    return true;
-  }
-
-  const std::string& bytes_;
-  std::size_t position_;
-};
-
-// Reads element instances from a binary body: fixed-size scalars, lists of a stored length.
-class PlyBinaryBody {
- public:
-  PlyBinaryBody(const std::string& bytes, std::size_t offset, bool big_endian)
-      : bytes_(bytes), position_(offset), big_endian_(big_endian) {}
-
-  bool read_instance(const PlyElement& element) {
-    for (const PlyProperty& property : element.properties) {
-      std::uint64_t n_items = 1;
-      if (property.list_count_bytes > 0) {
-        if (remaining() < property.list_count_bytes) return false;
-        n_items = unsigned_at(position_, property.list_count_bytes);
-        position_ += property.list_count_bytes;
-      }
-      if (remaining() / property.value_bytes < n_items) return false;
-      position_ += n_items * property.value_bytes;
-    }
-    return true;
-  }
-
- private:
-  std::size_t remaining() const { return bytes_.size() - position_; }
-
-  // A list length (read as unsigned: a negative length is as wrong as a huge one).
-  std::uint64_t unsigned_at(std::size_t offset, std::size_t n_bytes) const {
-    std::uint64_t value = 0;
-    for (std::size_t b = 0; b < n_bytes; ++b) {
-      const std::size_t byte_idx = big_endian_ ? b : n_bytes - 1 - b;
-      value = (value << 8) | static_cast<unsigned char>(bytes_[offset + byte_idx]);
-    }
-    return value;
-  }
-
-  const std::string& bytes_;
-  std::size_t position_;
-  bool big_endian_;
-};
-
-// An ASCII body whose tokens run out shows the shortfall in the last element even when an earlier
-// count is the wrong one; the lines (one element each, as every writer does it) tell which.
-std::string ascii_line_summary(const std::string& bytes, const PlyLayout& layout) {
-  std::uint64_t n_declared = 0;
-  for (const PlyElement& element : layout.elements)
-    n_declared += element.properties.empty() ? 0 : element.n_declared;
-  std::size_t n_lines = 0;
-  for (const std::string& line : split_lines(bytes.substr(layout.body_offset))) {
-    n_lines += line.find_first_not_of(" \t") == std::string::npos ? 0 : 1;
-  }
-  return "; the body has " + std::to_string(n_lines) + " lines for the " + std::to_string(n_declared) +
-         " elements the header declares, one per line";
-}
-
-void check_ply_element_counts(const std::filesystem::path& file) {
-  const std::string bytes = file_head(file, std::filesystem::file_size(file));
-  // A header cut short before its end_header line sends assimp into an endless loop (issue 16).
-  require(bytes.rfind("ply", 0) != 0 || bytes.find("end_header") != std::string::npos, file, "header",
-          "ends before its end_header line (a truncated file)");
-  const std::optional<PlyLayout> layout = parse_ply_header(bytes);
-  if (!layout) return;
-  const bool ascii = layout->format == "ascii";
-  if (!ascii && layout->format != "binary_little_endian" && layout->format != "binary_big_endian") return;
-  PlyAsciiBody ascii_body(bytes, layout->body_offset);
-  PlyBinaryBody binary_body(bytes, layout->body_offset, layout->format == "binary_big_endian");
-  for (const PlyElement& element : layout->elements) {
-    // An element without properties takes no bytes; its count cannot be wrong.
-    if (element.properties.empty()) continue;
-    for (std::uint64_t instance_idx = 0; instance_idx < element.n_declared; ++instance_idx) {
-      const bool complete =
-          ascii ? ascii_body.read_instance(file, element, instance_idx) : binary_body.read_instance(element);
-      if (complete) continue;
-      throw Error(file, "element " + element.name,
-                  "the header declares " + std::to_string(element.n_declared) + " " + element.name +
-                      " elements, the file holds " + std::to_string(instance_idx) +
-                      (ascii ? ascii_line_summary(bytes, *layout) : std::string()) +
-                      " (truncated file, or a wrong count in the header)");
-    }
-  }
 }
 
 RawSurface read_with_assimp(const std::filesystem::path& file, const std::string& extension) {

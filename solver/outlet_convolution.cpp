@@ -262,7 +262,25 @@ int default_block_size(std::size_t n) {
   return b;
 }
 
+// What FFTW allocates for the forward and the inverse plan of one fast convolution: measured with
+// mallinfo2 at 3.7 kB (FFTs of 32) to 13 kB (32768, the largest block's), FFTW_ESTIMATE, FFTW 3.3.
+constexpr double kFftwPlanPairBytes = 16e3;
+
 }  // namespace
+
+double convolution_memory_bytes(std::size_t n_samples, bool naive) {
+  const auto n = static_cast<double>(n_samples);
+  if (naive) return 8.0 * (2.0 * n - 1.0);  // the impulse response and the ring of past flows
+  const std::size_t b = static_cast<std::size_t>(default_block_size(n_samples));
+  const auto n_bins = static_cast<double>(b + 1);
+  const auto n_parts = static_cast<double>((n_samples - 1) / b + 1);
+  const auto block = static_cast<double>(b);
+  // PartitionedConvolution: direct kernel, block and past (B each); kernel and delay-line spectra
+  // (real and imaginary, P partitions of B + 1 bins each); accumulator and spectrum (2 (B + 1));
+  // the FFT buffer (2B); the history of N − 1 flows.
+  const double doubles = 3.0 * block + 4.0 * n_parts * n_bins + 4.0 * n_bins + 2.0 * block + (n - 1.0);
+  return 8.0 * doubles + kFftwPlanPairBytes;
+}
 
 std::unique_ptr<OutletConvolution> make_naive_convolution(std::vector<double> z, double dt_s,
                                                           std::vector<double> past_flows) {

@@ -52,4 +52,9 @@ std::unique_ptr<OutletConvolution> make_naive_convolution(std::vector<double> z,
 std::unique_ptr<OutletConvolution> make_fast_convolution(std::vector<double> z, double dt_s,
                                                          std::vector<double> past_flows, int block_size = 0);
 
+// The bytes a convolution of an N-sample impulse response made by the functions above holds (the
+// fast form at its default block size): its buffers, its history of N−1 flows, and for the fast form
+// its two FFTW plans. For the memory estimate a run makes before it allocates (solver/simulation.h).
+double convolution_memory_bytes(std::size_t n_samples, bool naive);
+
 }  // namespace hepaflow::solver

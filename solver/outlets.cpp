@@ -37,6 +37,20 @@ double outlet_reference_pressure(const OutletParameters& p, const SolverParamete
   return p.p_venous_mmHg * kDynPerCm2PerMmHg;
 }
 
+OutletMemory outlet_memory(const OutletParameters& p, const SolverParameters& all, double r_out_cm,
+                           int n_steps_per_period, bool naive_convolution) {
+  OutletMemory memory;
+  memory.held_bytes = sizeof(Outlet);
+  if (p.kind != OutletKind::kStructuredTree) return memory;
+  const auto n_samples = static_cast<std::size_t>(n_steps_per_period);
+  // z_, kept for reset(), and the convolution; the convolution's own copy of z lives only while it
+  // is made, after the impulse response's temporaries are gone.
+  memory.held_bytes +=
+      8.0 * static_cast<double>(n_samples) + convolution_memory_bytes(n_samples, naive_convolution);
+  memory.setup_bytes = impulse_response_setup_bytes(structured_tree_of(p, all, r_out_cm), n_steps_per_period);
+  return memory;
+}
+
 Outlet::Outlet(const OutletParameters& p, const SolverParameters& all, double r_out_cm, double dt_s,
                int n_steps_per_period, double q_initial, bool naive_convolution)
     : kind_(p.kind), dt_(dt_s) {

@@ -26,6 +26,17 @@ StructuredTreeParameters structured_tree_of(const OutletParameters& params, cons
 double outlet_steady_resistance(const OutletParameters& params, const SolverParameters& all, double r_out_cm);
 double outlet_reference_pressure(const OutletParameters& params, const SolverParameters& all);
 
+// The memory of a terminal's outlet, for the estimate a run makes before it allocates
+// (solver/simulation.h): what it holds through the run (a structured tree's impulse response and
+// convolution, at `n_steps_per_period` samples), and the most its set-up holds besides while it is
+// built (the impulse response's spectra, FFTW's planning and the tree's memo). Bytes.
+struct OutletMemory {
+  double held_bytes = 0.0;
+  double setup_bytes = 0.0;
+};
+OutletMemory outlet_memory(const OutletParameters& params, const SolverParameters& all, double r_out_cm,
+                           int n_steps_per_period, bool naive_convolution);
+
 // What an outlet carries from one step to the next: the RCR capacitor's pressure (dyn/cm^2) and last
 // flow, or the structured tree's past flows (OutletConvolution::past_flows); nothing for a resistance.
 struct OutletState {

@@ -1,9 +1,15 @@
 #include "solver/simulation.h"
 
+#include <omp.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <exception>
+#include <fstream>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <sstream>
@@ -217,18 +223,45 @@ std::string format(const char* pattern, Numbers... numbers) {
   return buffer;
 }
 
-// Bytes a run holds: per grid point the 12 point and 7 half-point arrays of VesselModel and the 3
-// period means; per vessel the 3 × 4 recorded series; per structured-tree outlet its impulse
-// response and the partitioned convolution's kernel and delay-line spectra (about 5 N doubles).
-double estimate_memory_bytes(const Network& network, const SolverParameters& params, long n_points,
-                             int n_steps, int n_samples) {
-  double doubles =
-      22.0 * static_cast<double>(n_points) + 12.0 * static_cast<double>(network.vessels.size()) * n_samples;
+// What a run holds besides its arrays, per vessel: the headers and heap blocks of VesselModel's 20 and
+// VesselResult's 15 arrays, the network's vessel, its outlet and junction (about 1.5 kB measured).
+constexpr double kBytesPerVessel = 2e3;
+
+// Bytes a run holds (SimulationPlan::memory_bytes), counted before anything is allocated: per grid
+// point the 13 point and 7 half-point arrays of VesselModel and the 3 period means; per vessel the
+// 3 × 4 recorded series and kBytesPerVessel; per outlet what it holds through the run (a structured
+// tree's impulse response, convolution spectra, history and FFTW plans: solver/outlets.h) and, when
+// the run keeps its final state, that state's copy of the grid and of the outlets' histories; and
+// the set-up of as many outlets at once as threads build them (build_outlets).
+double estimate_memory_bytes(const Network& network, const SolverParameters& params,
+                             const SimulationOptions& options, long n_points, int n_steps, int n_samples) {
+  const auto n_vessels = static_cast<double>(network.vessels.size());
+  double bytes = 8.0 * (23.0 * static_cast<double>(n_points) + 12.0 * n_vessels * n_samples) +
+                 kBytesPerVessel * n_vessels;
+  if (options.keep_final_state) bytes += 8.0 * 2.0 * static_cast<double>(n_points);
+  double largest_setup = 0.0;
   for (const Vessel& vessel : network.vessels) {
-    if (vessel.is_terminal() && params.outlet_of(vessel.id).kind == OutletKind::kStructuredTree)
-      doubles += 5.0 * n_steps;
+    if (!vessel.is_terminal()) continue;
+    const OutletParameters& outlet = params.outlet_of(vessel.id);
+    const OutletMemory memory =
+        outlet_memory(outlet, params, vessel.radius_out, n_steps, options.naive_convolution);
+    bytes += memory.held_bytes;
+    largest_setup = std::max(largest_setup, memory.setup_bytes);
+    if (options.keep_final_state && outlet.kind == OutletKind::kStructuredTree) bytes += 8.0 * (n_steps - 1);
   }
-  return 8.0 * doubles;
+  return bytes + largest_setup * omp_get_max_threads();
+}
+
+// The bytes this process may still map under its address-space limit (ulimit -v), which the run's
+// allocations must fit in: beyond it they fail inside FFTW or the structured trees' set-up (an abort,
+// not an error message). Infinite without a limit.
+double address_space_left_bytes() {
+  rlimit limit{};
+  if (getrlimit(RLIMIT_AS, &limit) != 0 || limit.rlim_cur == RLIM_INFINITY)
+    return std::numeric_limits<double>::infinity();
+  double mapped_pages = 0.0;  // the first field of statm: the whole address space, in pages
+  std::ifstream("/proc/self/statm") >> mapped_pages;
+  return static_cast<double>(limit.rlim_cur) - mapped_pages * static_cast<double>(sysconf(_SC_PAGESIZE));
 }
 
 // The thresholds of the plan's warnings: steady pressures outside [0, 150] mmHg are not those of any
@@ -271,13 +304,25 @@ void check_grid_size(const Network& network, const SolverParameters& params) {
   }
 }
 
+// The run's memory estimate against numerics.max_memory_mb and against what the process may still
+// allocate; an Error with the estimate and what it is made of.
 void check_memory(const SimulationPlan& plan, const NumericsParameters& num) {
+  const std::string estimate = "the run would hold about " + format("%.0f", plan.memory_bytes / 1e6) +
+                               " MB (" + std::to_string(plan.n_points) + " grid points, " +
+                               std::to_string(plan.n_vessels) + " vessels, " +
+                               std::to_string(plan.n_terminals) + " outlets, " +
+                               std::to_string(plan.n_steps_per_period) + " steps per period)";
   if (!(plan.memory_bytes <= num.max_memory_mb * 1e6)) {
     throw Error("", "numerics.max_memory_mb",
-                "the run would hold about " + format("%.0f", plan.memory_bytes / 1e6) + " MB (" +
-                    std::to_string(plan.n_points) + " grid points, " +
-                    std::to_string(plan.n_steps_per_period) + " steps per period), more than the limit " +
-                    format("%.0f", num.max_memory_mb) + " MB; coarsen the grid or raise the limit");
+                estimate + ", more than the limit " + format("%.0f", num.max_memory_mb) +
+                    " MB; coarsen the grid or raise the limit");
+  }
+  const double left_bytes = address_space_left_bytes();
+  if (!(plan.memory_bytes <= left_bytes)) {
+    throw Error("", "memory estimate",
+                estimate + ", more than the " + format("%.0f", std::max(0.0, left_bytes) / 1e6) +
+                    " MB this process may still allocate under its address-space limit (ulimit -v); "
+                    "use fewer outlets or a coarser grid, or raise the limit");
   }
 }
 
@@ -981,7 +1026,7 @@ SimulationPlan plan_simulation(const Network& network_in, const SolverParameters
   choose_time_step(cfl_steps_per_period(vessels, params, dt_peak), options, params.flow.period_s, plan);
   const int n_samples = plan.n_steps_per_period / plan.sample_stride;
   plan.memory_bytes =
-      estimate_memory_bytes(network, params, plan.n_points, plan.n_steps_per_period, n_samples);
+      estimate_memory_bytes(network, params, options, plan.n_points, plan.n_steps_per_period, n_samples);
   check_memory(plan, params.numerics);
   return plan;
 }

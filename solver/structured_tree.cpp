@@ -298,6 +298,21 @@ std::vector<Complex> structured_tree_impedance(const StructuredTreeParameters& p
   return over_frequencies(omega_rad_per_s, [&](double omega) { return tree.root_impedance(omega); });
 }
 
+double impulse_response_setup_bytes(const StructuredTreeParameters& p, int n_samples) {
+  p.check();
+  const auto n = static_cast<double>(n_samples);
+  // FFTW_ESTIMATE's plan of an inverse real FFT of N, measured with mallinfo2 (FFTW 3.3): 1.1
+  // doubles per sample at powers of two, 2.4 at large primes, 5.1 at N = 7816 = 8·977; 6 bounds these.
+  constexpr double kPlanDoublesPerSample = 6.0;
+  const double spectra = 2.0 * (n / 2.0 + 1.0) * sizeof(Complex);  // z_k and its copy
+  // The memo's table and, per distinct segment at most one per table entry, its segment, impedance,
+  // wave and attenuation.
+  const double table = static_cast<double>(steps_to_end(p, p.alpha) + 1) * (steps_to_end(p, p.beta) + 1);
+  const double memo = table * static_cast<double>(sizeof(int) + sizeof(Segment) + sizeof(Complex) +
+                                                  sizeof(SegmentWave) + sizeof(double));
+  return spectra + 8.0 * kPlanDoublesPerSample * n + memo;
+}
+
 std::vector<Complex> structured_tree_impedance_plain(const StructuredTreeParameters& p,
                                                      const std::vector<double>& omega_rad_per_s) {
   p.check();

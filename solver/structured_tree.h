@@ -66,6 +66,11 @@ std::vector<std::complex<double>> structured_tree_impedance(const StructuredTree
 std::vector<double> structured_tree_impulse_response(const StructuredTreeParameters& p, int n_samples,
                                                      int exact_harmonics = 0);
 
+// The most structured_tree_impulse_response(p, n_samples) holds at once besides the samples it
+// returns: the impedance spectrum and its copy for the inverse FFT, FFTW's plan of that transform, and
+// the memoised tree. For the memory estimate a run makes before it allocates (solver/simulation.h).
+double impulse_response_setup_bytes(const StructuredTreeParameters& p, int n_samples);
+
 // The same impedance by the plain recursion over every segment of the tree (no memo): cost grows
 // with the number of segments, so it is for testing the memoised form only.
 std::vector<std::complex<double>> structured_tree_impedance_plain(const StructuredTreeParameters& p,

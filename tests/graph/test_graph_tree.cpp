@@ -367,5 +367,52 @@ TEST(GraphTree, LinesRunningOutletToInletAreReversed) {
   expect_same_topology(result.network, truth, testing::match_vessels(result.network, truth));
 }
 
+// Issue 16 (found by scripts/bad_input_sweep.sh): 10 000 centerlines sharing a 20 mm trunk and ending
+// 0.001 mm apart past it (the sweep's "10000 lines") took 106 s in `graph`: each line that ends at the
+// junction was compared with every daughter made before it, though a line that ends there runs with
+// none beyond it. It is now compared with none; the tree is the same (the trunk alone: the ends are
+// removed, each reported) and comes in about a second. Nothing is timed here: the test holds the tree.
+TEST(GraphTree, ManyLinesEndingTogetherPastATrunkGiveTheTrunkAndAReportPerLine) {
+  constexpr int kLines = 10000;
+  CenterlinePolyline trunk;
+  for (int i = 0; i < 40; ++i) trunk.push_back(make_point({0.0, 0.0, 0.5 * i}, 3.0));
+  std::vector<CenterlinePolyline> paths(kLines, trunk);
+  for (int k = 0; k < kLines; ++k) {
+    for (int j = 0; j < 3; ++j) paths[k].push_back(make_point({0.001 * k, 1.0, 20.0 + 0.01 * j}, 0.5));
+  }
+  const GraphResult result = build(paths);
+  EXPECT_EQ(result.network.vessels.size(), 1u);
+  EXPECT_EQ(result.removals.size(), static_cast<std::size_t>(kLines));
+}
+
+// Issue 16: the test of a terminal's own lumen compared each of its points with every point of every
+// other vessel whose box came near, and at a junction of many daughters every daughter's box holds the
+// junction: quadratic in the daughters (1000 thin daughters of one trunk, 9 s in `graph`; 2000, 28 s).
+// The spheres are now found through a k-d tree (the same distances, exactly): the tree is the star,
+// every daughter a terminal of the root, in 2.5 s and 4.9 s. Nothing is timed here.
+TEST(GraphTree, ManyThinDaughtersOfOneJunctionAreEachAVessel) {
+  constexpr int kDaughters = 1000;
+  CenterlinePolyline trunk;
+  for (int i = 0; i <= 40; ++i) trunk.push_back(make_point({0.0, 0.0, 0.5 * i}, 3.0));
+  // Directions spread evenly (golden angle) over the cap within 60 degrees of the trunk's axis, 0.06
+  // rad apart or more: a daughter of radius 0.05 mm leaves its neighbours' spheres within a millimetre.
+  std::vector<CenterlinePolyline> paths;
+  const double golden_angle = std::numbers::pi * (3.0 - std::sqrt(5.0));
+  for (int k = 0; k < kDaughters; ++k) {
+    const double cos_polar = 1.0 - 0.5 * (k + 0.5) / kDaughters;
+    const double sin_polar = std::sqrt(1.0 - cos_polar * cos_polar);
+    const Eigen::Vector3d direction(sin_polar * std::cos(golden_angle * k),
+                                    sin_polar * std::sin(golden_angle * k), cos_polar);
+    CenterlinePolyline path = trunk;
+    for (int i = 1; i <= 40; ++i)
+      path.push_back(make_point(Eigen::Vector3d(0.0, 0.0, 20.0) + 0.5 * i * direction, 0.05));
+    paths.push_back(std::move(path));
+  }
+  const GraphResult result = build(paths);
+  ASSERT_EQ(result.network.vessels.size(), static_cast<std::size_t>(kDaughters) + 1);
+  EXPECT_EQ(result.network.vessels[0].children.size(), static_cast<std::size_t>(kDaughters));
+  EXPECT_TRUE(result.removals.empty());
+}
+
 }  // namespace
 }  // namespace hepaflow

@@ -74,6 +74,50 @@ TEST(TissueIo, BadTissueFilesAreErrorsNamingTheFile) {
             std::string::npos);
 }
 
+// Issue 16 (found by scripts/bad_input_sweep.sh): a tissue PLY whose body stops before the vertices its
+// header declares was read as whole, VTK making up the missing points (a cut-short segment tissue of
+// 30447 points came in with all 30447). Binary and ASCII, cut inside the vertices or declaring more
+// than they hold, each is refused naming the file and both counts; a legacy VTK tissue the same, and a
+// value that is no number (NUL bytes) as such.
+TEST(TissueIo, TissueHoldingFewerPointsThanDeclaredIsRefused) {
+  test::TempDir dir;
+  const std::vector<Point3> points = {{1.5, -2.25, 3.0}, {4.0, 5.0, -6.5}, {-7.125, 8.0, 9.75}, {0, 0, 0}};
+  write_binary_ply(dir.path() / "whole.ply", points);
+  const std::string whole = read_text_file(dir.path() / "whole.ply");
+  const std::size_t body = whole.find("end_header\n") + std::strlen("end_header\n");
+  constexpr std::size_t kVertexBytes = 3 * sizeof(double) + 1;
+  // Two and a half vertices: the body stops inside the third.
+  write_text_atomically(dir.path() / "cut.ply", whole.substr(0, body + 2 * kVertexBytes + 5));
+  std::string more = whole;
+  more.replace(more.find("element vertex 4"), std::strlen("element vertex 4"), "element vertex 9");
+  write_text_atomically(dir.path() / "more.ply", more);
+  write_text_atomically(dir.path() / "ascii_cut.ply",
+                        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                        "property float z\nend_header\n1.5 -2.25 3\n4 5 -6.5\n");
+  // NUL bytes written into a value (a damaged copy): no count is short, but the value is no number.
+  write_text_atomically(
+      dir.path() / "nul.ply",
+      std::string("ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                  "property float z\nend_header\n1.5 -2.25 3\n4 5") +
+          std::string(8, '\0') + "1 -6.5\n");
+  write_text_atomically(dir.path() / "cut.vtk",
+                        "# vtk DataFile Version 3.0\ntissue\nASCII\nDATASET POLYDATA\nPOINTS 3 float\n"
+                        "1.5 -2.25 3\n4 5 -6.5\n");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"cut.ply", "element vertex: the header declares 4 vertex elements, the file holds 2"},
+      {"more.ply", "element vertex: the header declares 9 vertex elements, the file holds 4"},
+      {"ascii_cut.ply", "element vertex: the header declares 3 vertex elements, the file holds 2"},
+      {"nul.ply", "element vertex 1: value '5????????1' is not a number"},
+      {"cut.vtk", "POINTS: the header declares 3 points, the file holds 2"}};
+  for (const auto& [name, problem] : cases) {
+    SCOPED_TRACE(name);
+    const std::string error = test::error_of([&] { read_tissue_points(dir.path() / name); });
+    EXPECT_NE(error.find(name), std::string::npos) << error;
+    EXPECT_NE(error.find(problem), std::string::npos) << error;
+  }
+  EXPECT_EQ(read_tissue_points(dir.path() / "whole.ply"), points);
+}
+
 TEST(TissueIo, GridSpacingOfVoxelCentresWithHoles) {
   // An anisotropic CT grid with 30% of the voxels missing and an offset origin.
   std::mt19937 random(4);

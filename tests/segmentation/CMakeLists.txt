@@ -1,7 +1,7 @@
 # Tests of the segmentation stage (segment and import).
 
 # import: surfaces from files
-hepaflow_add_test(test_import SOURCES test_import.cpp LINKS hepaflow_surface LABELS segmentation)
+hepaflow_add_test(test_import SOURCES test_import.cpp LINKS hepaflow_surface VTK::IOLegacy LABELS segmentation)
 
 # segment: volumes to masks and surfaces
 find_package(ZLIB REQUIRED)  # tests write gzip streams (.nii.gz, a gzip-encoded .seg.nrrd as Slicer writes)

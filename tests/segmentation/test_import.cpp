@@ -3,6 +3,7 @@
 // meshes (an icosphere, cubes) are built here and written by this file's own writers.
 #include <gtest/gtest.h>
 #include <unistd.h>
+#include <vtkPolyDataWriter.h>
 
 #include <algorithm>
 #include <cmath>
@@ -16,9 +17,11 @@
 #include <sstream>
 #include <string>
 
+#include "pipeline/atomic_file.h"
 #include "pipeline/error.h"
 #include "pipeline/progress.h"
 #include "segmentation/import_command.h"
+#include "segmentation/mesh_polydata.h"
 #include "segmentation/surface.h"
 #include "tests/segmentation/icosphere.h"
 
@@ -822,6 +825,81 @@ TEST(ImportErrors, PlyHoldingFewerElementsThanDeclaredIsRefused) {
   // The same file whole is read.
   write_binary(dir / "binary_whole.ply", 8, 12, 12);
   EXPECT_EQ(import_surface(dir / "binary_whole.ply", ImportOptions{}).triangles.size(), 12u);
+}
+
+// Issue 16 (found by scripts/bad_input_sweep.sh): a legacy VTK file declaring 500 more POINTS than it
+// holds was read as valid (VTK's reader fills the missing points with zeros and says so only in its
+// log), and one declaring more POLYGONS than it holds, or cut inside them, crashed `import` inside
+// VTK (SIGSEGV). The body is now walked against its header first: each is refused naming the file,
+// the section and both counts, as VTK writes them (ASCII and binary, file versions 4.2 and 5.1) and as
+// written by hand (version 3.0).
+TEST(ImportErrors, LegacyVtkHoldingOtherCountsThanDeclaredIsRefused) {
+  TempDir dir;
+  const TriangleMesh cube = box({0, 0, 0}, {10, 10, 10});  // 8 points, 12 triangles
+  const auto expect_refused = [](const std::filesystem::path& file, const std::string& problem) {
+    try {
+      import_surface(file, ImportOptions{});
+      ADD_FAILURE() << file << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.file(), file) << e.what();
+      EXPECT_NE(e.problem().find(problem), std::string::npos) << e.what();
+    }
+  };
+  const auto with_vtk = [&](const std::filesystem::path& file, bool binary, int version) {
+    auto writer = vtkSmartPointer<vtkPolyDataWriter>::New();
+    writer->SetInputData(to_polydata(cube));
+    writer->SetFileName(file.c_str());
+    writer->SetFileVersion(version);
+    if (binary) writer->SetFileTypeToBinary();
+    ASSERT_EQ(writer->Write(), 1);
+  };
+  const auto cut = [](const std::filesystem::path& from, const std::filesystem::path& to,
+                      std::size_t n_bytes) {
+    const std::string bytes = read_text_file(from);
+    std::ofstream(to, std::ios::binary) << bytes.substr(0, n_bytes);
+  };
+  for (const bool binary : {false, true}) {
+    for (const int version : {42, 51}) {
+      const std::string stem = (binary ? "binary_" : "ascii_") + std::to_string(version);
+      SCOPED_TRACE(stem);
+      const auto whole = dir / (stem + ".vtk");
+      with_vtk(whole, binary, version);
+      EXPECT_EQ(import_surface(whole, ImportOptions{}).triangles.size(), 12u);
+      const std::string bytes = read_text_file(whole);
+      const std::size_t cells = bytes.find("POLYGONS");
+      // Cut a third of the way into the points, and a third of the way into the cells.
+      const std::size_t points = bytes.find("POINTS");
+      cut(whole, dir / (stem + "_cut_points.vtk"), points + (cells - points) / 3);
+      expect_refused(dir / (stem + "_cut_points.vtk"), "the header declares 8 points, the file holds ");
+      cut(whole, dir / (stem + "_cut_cells.vtk"), cells + (bytes.size() - cells) / 3);
+      // Version 5.1 keeps the cells in an OFFSETS and a CONNECTIVITY array: the cut falls in or between them.
+      expect_refused(dir / (stem + "_cut_cells.vtk"),
+                     version == 42 ? "the header declares 12 polygons, the file holds " : "(truncated file");
+    }
+  }
+  const auto by_hand = [&](const std::filesystem::path& file, std::size_t n_points,
+                           const std::string& polygons) {
+    std::ofstream out(file);
+    out << "# vtk DataFile Version 3.0\nby hand\nASCII\nDATASET POLYDATA\nPOINTS " << n_points << " float\n";
+    for (const Vec3& p : cube.vertices_mm) out << p[0] << " " << p[1] << " " << p[2] << "\n";
+    out << polygons << "\n";
+    for (const auto& t : cube.triangles) out << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
+  };
+  by_hand(dir / "more_points.vtk", 508, "POLYGONS 12 48");
+  expect_refused(dir / "more_points.vtk", "the header declares 508 points, the file holds 8");
+  by_hand(dir / "fewer_points.vtk", 6, "POLYGONS 12 48");
+  expect_refused(dir / "fewer_points.vtk", "holds more values than its header line declares");
+  by_hand(dir / "more_polygons.vtk", 8, "POLYGONS 20 80");
+  expect_refused(dir / "more_polygons.vtk", "the header declares 20 polygons, the file holds 12");
+  by_hand(dir / "wrong_size.vtk", 8, "POLYGONS 12 50");
+  expect_refused(dir / "wrong_size.vtk", "the header declares 12 polygons in 50 values, the cells hold 48");
+  std::string nul = read_text_file(dir / "more_points.vtk");
+  nul.replace(nul.find("POINTS 508"), 10, "POINTS 8");
+  nul.insert(nul.find("\n", nul.find("POINTS 8")) + 2, std::string(4, '\0'));
+  std::ofstream(dir / "nul.vtk", std::ios::binary) << nul;
+  expect_refused(dir / "nul.vtk", "value '0\?\?\?\?' is not a number (a corrupt file)");
+  by_hand(dir / "whole.vtk", 8, "POLYGONS 12 48");
+  EXPECT_EQ(import_surface(dir / "whole.vtk", ImportOptions{}).triangles.size(), 12u);
 }
 
 // Issue 16 (found by scripts/bad_input_sweep.sh): a PLY cut inside its header sent assimp into an

@@ -5,16 +5,24 @@
 // order truncation at tapered ends created or destroyed volume: +0.15% to +24% of the inflow on real
 // trees, and the tests below fail by orders of magnitude.
 #include <gtest/gtest.h>
+#include <malloc.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <memory>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "pipeline/error.h"
 #include "pipeline/progress.h"
 #include "solver/inflow.h"
+#include "solver/outlets.h"
 #include "solver/parameters.h"
 #include "solver/simulation.h"
 #include "tests/solver/solver_test_util.h"
@@ -181,6 +189,109 @@ TEST_F(SolverMassBalance, OversizedRunsAreRefusedBeforeAllocating) {
     FAIL() << "a run over the memory limit was accepted";
   } catch (const hepaflow::Error& e) {
     EXPECT_EQ(e.item(), "numerics.max_memory_mb");
+  }
+}
+
+// A root (1 cm, radius 0.5 cm) feeding `n_outlets` daughters (0.5 cm, radius 0.05 cm) at once: the
+// "10000-outlet star" of scripts/bad_input_sweep.sh in centimetres, at any size.
+Network star(int n_outlets) {
+  Network n;
+  n.name = "star";
+  n.length_unit = LengthUnit::kCentimetre;
+  std::vector<int> children;
+  for (int i = 1; i <= n_outlets; ++i) children.push_back(i);
+  n.vessels.push_back(testing::make_vessel(0, std::nullopt, children, 1.0, 0.5, 0.5));
+  for (int i = 1; i <= n_outlets; ++i)
+    n.vessels.push_back(testing::make_vessel(i, 0, {}, 0.5, 0.05, 0.05, 1.0));
+  return n;
+}
+
+// The bytes of the process's address space (the first field of /proc/self/statm, in pages).
+double mapped_bytes() {
+  double pages = 0.0;
+  std::ifstream("/proc/self/statm") >> pages;
+  return pages * static_cast<double>(sysconf(_SC_PAGESIZE));
+}
+
+// `ulimit -v` for a scope: the soft address-space limit lowered to what is mapped now plus `room_bytes`
+// (within the hard limit), and put back after.
+class AddressSpaceLimit {
+ public:
+  explicit AddressSpaceLimit(double room_bytes) {
+    getrlimit(RLIMIT_AS, &saved_);
+    rlimit lowered = saved_;
+    lowered.rlim_cur = static_cast<rlim_t>(mapped_bytes() + room_bytes);
+    if (saved_.rlim_max != RLIM_INFINITY) lowered.rlim_cur = std::min(lowered.rlim_cur, saved_.rlim_max);
+    setrlimit(RLIMIT_AS, &lowered);
+  }
+  ~AddressSpaceLimit() { setrlimit(RLIMIT_AS, &saved_); }
+  AddressSpaceLimit(const AddressSpaceLimit&) = delete;
+  AddressSpaceLimit& operator=(const AddressSpaceLimit&) = delete;
+
+ private:
+  rlimit saved_{};
+};
+
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kAddressSanitizer = true;  // its shadow memory and allocator make both tests below moot
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+
+// Issue 16 (found by scripts/bad_input_sweep.sh): `solve` on a star of 10 000 structured-tree outlets
+// under a 4 GB address-space limit (ulimit -v) aborted inside FFTW after 34 s: its estimate, 5 GB, left
+// out a sixth of what each outlet holds and nothing compared it with what the process may allocate.
+// The plan now refuses such a run before anything is allocated, with the estimate, and lets it run
+// where the limit leaves room for it.
+TEST_F(SolverMassBalance, RunBeyondTheAddressSpaceLimitIsRefusedBeforeAllocating) {
+  if (kAddressSanitizer) GTEST_SKIP() << "AddressSanitizer maps terabytes of shadow memory";
+  const Network network = star(1000);
+  const SolverParameters p = parameters(WallLaw::kOlufsen, OutletKind::kStructuredTree);
+  const InflowWaveform inflow = pulsatile_inflow(3.0, p.flow.period_s);
+  const SimulationPlan plan = plan_simulation(network, p, inflow, {});
+  ASSERT_GT(plan.memory_bytes, 50e6) << "the outlets' histories make the run large";
+  {
+    const AddressSpaceLimit limit(0.5 * plan.memory_bytes);
+    try {
+      plan_simulation(network, p, inflow, {});
+      FAIL() << "a run of twice the address space left was accepted";
+    } catch (const hepaflow::Error& e) {
+      EXPECT_EQ(e.item(), "memory estimate");
+      const std::string message = e.what();
+      EXPECT_NE(message.find("the run would hold about "), std::string::npos) << message;
+      EXPECT_NE(message.find("1000 outlets"), std::string::npos) << message;
+      EXPECT_NE(message.find("address-space limit (ulimit -v)"), std::string::npos) << message;
+    }
+  }
+  const AddressSpaceLimit roomy(2.0 * plan.memory_bytes);
+  EXPECT_NO_THROW(plan_simulation(network, p, inflow, {}));
+}
+
+// The outlets' part of the estimate against what structured-tree outlets allocate (glibc's count of
+// the heap bytes in use, mmapped blocks included). The estimate counts each buffer's size exactly and
+// 16 kB for the two FFTW plans (4 to 13 kB measured): it must not fall short, and it stays within 20%
+// (at 1000 samples the plans' margin is a tenth of the outlet).
+TEST_F(SolverMassBalance, MemoryEstimateOfAnOutletCoversWhatItHolds) {
+  if (kAddressSanitizer) GTEST_SKIP() << "AddressSanitizer's allocator is not glibc's";
+  const SolverParameters p = parameters(WallLaw::kOlufsen, OutletKind::kStructuredTree);
+  const auto bytes_in_use = [] {
+    const struct mallinfo2 info = mallinfo2();
+    return static_cast<double>(info.uordblks + info.hblkhd);
+  };
+  for (const int n_steps : {1000, 7816, 65536}) {
+    SCOPED_TRACE(n_steps);
+    const double dt_s = p.flow.period_s / n_steps;
+    // FFTW's first plans of a size allocate the tables later plans of that size share.
+    const Outlet first(p.outlet, p, 0.05, dt_s, n_steps, 1.0);
+    constexpr int kOutlets = 8;
+    const double before = bytes_in_use();
+    std::vector<std::unique_ptr<Outlet>> outlets;
+    for (int k = 0; k < kOutlets; ++k)
+      outlets.push_back(std::make_unique<Outlet>(p.outlet, p, 0.05, dt_s, n_steps, 1.0));
+    const double held_bytes = (bytes_in_use() - before) / kOutlets;
+    const double estimate_bytes = outlet_memory(p.outlet, p, 0.05, n_steps, false).held_bytes;
+    EXPECT_LE(held_bytes, estimate_bytes);
+    EXPECT_GE(held_bytes, 0.8 * estimate_bytes);
   }
 }
 
