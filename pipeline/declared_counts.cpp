@@ -16,6 +16,18 @@
 #include "pipeline/error.h"
 
 namespace hepaflow {
+
+std::vector<std::string> split_lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    lines.push_back(line);
+  }
+  return lines;
+}
+
 namespace {
 
 constexpr const char* kWrongCount = " (truncated file, or a wrong count in the header)";
@@ -43,17 +55,6 @@ bool is_number(std::string_view word) {
   const auto [end, error] = std::from_chars(word.data(), word.data() + word.size(), value);
   return !word.empty() && end == word.data() + word.size() &&
          (error == std::errc() || error == std::errc::result_out_of_range);
-}
-
-std::vector<std::string> split_lines(const std::string& text) {
-  std::vector<std::string> lines;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    lines.push_back(line);
-  }
-  return lines;
 }
 
 // --- PLY -----------------------------------------------------------------------------------------

@@ -7,8 +7,14 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 namespace hepaflow {
+
+// The lines of `text`, each without its line break (a Windows "\r\n" too), as the header walks read
+// them.
+std::vector<std::string> split_lines(const std::string& text);
 
 // PLY, ASCII or binary: every instance of every element the header declares must be complete, and
 // the header must end (end_header). A header this walk does not understand is left to the reader.

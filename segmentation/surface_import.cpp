@@ -57,17 +57,6 @@ std::string file_head(const std::filesystem::path& file, std::size_t n_bytes) {
   return head;
 }
 
-std::vector<std::string> split_lines(const std::string& text) {
-  std::vector<std::string> lines;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    lines.push_back(line);
-  }
-  return lines;
-}
-
 // "RAS" or "LPS" when `text` carries 3D Slicer's coordinate-system tag.
 std::optional<std::string> space_tag(const std::string& text) {
   static const std::regex kTag(R"(SPACE\s*=\s*(RAS|LPS))", std::regex::icase);

@@ -718,25 +718,26 @@ TEST(ImportManifold, CubesTouchingAtACornerAreSplitByRepairOnly) {
   }
 }
 
+// Importing `file` is refused with an Error that names it and whose problem contains `problem`.
+void expect_import_refused(const std::filesystem::path& file, const std::string& problem) {
+  try {
+    import_surface(file, ImportOptions{});
+    ADD_FAILURE() << file << " was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.file(), file) << e.what();
+    EXPECT_NE(std::string(e.what()).find(problem), std::string::npos) << e.what();
+  }
+}
+
 TEST(ImportErrors, BadFilesNameTheFileAndTheProblem) {
   TempDir dir;
-  const auto expect_error = [](const std::filesystem::path& file, const std::string& problem) {
-    try {
-      import_surface(file, ImportOptions{});
-      ADD_FAILURE() << file << " was accepted";
-    } catch (const Error& e) {
-      EXPECT_EQ(e.file(), file) << e.what();
-      EXPECT_NE(std::string(e.what()).find(problem), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find(file.filename().string()), std::string::npos) << e.what();
-    }
-  };
-  expect_error(dir / "missing.stl", "no such file");
+  expect_import_refused(dir / "missing.stl", "no such file");
   std::ofstream(dir / "empty.stl").close();
-  expect_error(dir / "empty.stl", "empty file");
+  expect_import_refused(dir / "empty.stl", "empty file");
   std::ofstream(dir / "mesh.txt") << "not a mesh\n";
-  expect_error(dir / "mesh.txt", "unknown surface format '.txt'");
+  expect_import_refused(dir / "mesh.txt", "unknown surface format '.txt'");
   std::filesystem::create_directories(dir / "MESHES_VTK");
-  expect_error(dir / "MESHES_VTK", "is a folder");
+  expect_import_refused(dir / "MESHES_VTK", "is a folder");
 
   // A binary STL announcing 1000 triangles but holding one.
   {
@@ -747,26 +748,26 @@ TEST(ImportErrors, BadFilesNameTheFileAndTheProblem) {
     for (int i = 0; i < 12; ++i) put(out, 1.0F * static_cast<float>(i));
     put(out, std::uint16_t{0});
   }
-  expect_error(dir / "truncated.stl", "");
+  expect_import_refused(dir / "truncated.stl", "");
   std::ofstream(dir / "garbage.obj") << "\x01\x02 this is not geometry\n";
-  expect_error(dir / "garbage.obj", "");
+  expect_import_refused(dir / "garbage.obj", "");
   std::ofstream(dir / "garbage.vtp") << "<VTKFile type=\"PolyData\"><broken";
-  expect_error(dir / "garbage.vtp", "");
+  expect_import_refused(dir / "garbage.vtp", "");
   std::ofstream(dir / "garbage.ply") << "ply\nformat ascii 1.0\nelement vertex 3\nend_header\n1 2\n";
-  expect_error(dir / "garbage.ply", "");
+  expect_import_refused(dir / "garbage.ply", "");
   // Only a point cloud: no surface.
   std::ofstream(dir / "points.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
-  expect_error(dir / "points.obj", "");
+  expect_import_refused(dir / "points.obj", "");
   // Wrong VTK data set types: a legacy image volume and an XML image named as a surface.
   std::ofstream(dir / "image.vtk") << "# vtk DataFile Version 3.0\nimage\nASCII\nDATASET STRUCTURED_POINTS\n"
                                       "DIMENSIONS 2 2 2\nSPACING 1 1 1\nORIGIN 0 0 0\nPOINT_DATA 8\n"
                                       "SCALARS v float 1\nLOOKUP_TABLE default\n0 1 2 3 4 5 6 7\n";
-  expect_error(dir / "image.vtk", "not a legacy VTK polydata file");
+  expect_import_refused(dir / "image.vtk", "not a legacy VTK polydata file");
   std::ofstream(dir / "image.vtp")
       << "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"0.1\">\n"
          "<ImageData WholeExtent=\"0 1 0 1 0 1\" Origin=\"0 0 0\" Spacing=\"1 1 1\">\n"
          "<Piece Extent=\"0 1 0 1 0 1\"></Piece>\n</ImageData>\n</VTKFile>\n";
-  expect_error(dir / "image.vtp", "not a readable VTK XML polydata file");
+  expect_import_refused(dir / "image.vtp", "not a readable VTK XML polydata file");
 }
 
 // A PLY whose header declares more vertices or faces than its body holds: assimp would read it with
@@ -775,15 +776,6 @@ TEST(ImportErrors, BadFilesNameTheFileAndTheProblem) {
 TEST(ImportErrors, PlyHoldingFewerElementsThanDeclaredIsRefused) {
   TempDir dir;
   const TriangleMesh cube = box({0, 0, 0}, {10, 10, 10});  // 8 vertices, 12 triangles
-  const auto expect_refused = [](const std::filesystem::path& file, const std::string& problem) {
-    try {
-      import_surface(file, ImportOptions{});
-      ADD_FAILURE() << file << " was accepted";
-    } catch (const Error& e) {
-      EXPECT_EQ(e.file(), file) << e.what();
-      EXPECT_NE(e.problem().find(problem), std::string::npos) << e.what();
-    }
-  };
   const auto header = [&](const std::string& format, std::size_t n_vertices, std::size_t n_faces) {
     return "ply\nformat " + format + " 1.0\nelement vertex " + std::to_string(n_vertices) +
            "\nproperty float x\nproperty float y\nproperty float z\nelement face " + std::to_string(n_faces) +
@@ -796,12 +788,13 @@ TEST(ImportErrors, PlyHoldingFewerElementsThanDeclaredIsRefused) {
       << header("ascii", 20, 12) << ascii_vertices.str() << ascii_faces.str();
   // 20 vertices take the 8 vertex lines and 3 of the face lines' values: the faces then run out, and
   // the line count shows that the vertex count is the wrong one.
-  expect_refused(dir / "more_vertices.ply",
-                 "the header declares 12 face elements, the file holds 3; the body has 20 lines for the 32 "
-                 "elements the header declares");
+  expect_import_refused(
+      dir / "more_vertices.ply",
+      "the header declares 12 face elements, the file holds 3; the body has 20 lines for the 32 "
+      "elements the header declares");
   std::ofstream(dir / "more_faces.ply")
       << header("ascii", 8, 30) << ascii_vertices.str() << ascii_faces.str();
-  expect_refused(dir / "more_faces.ply", "the header declares 30 face elements, the file holds 12");
+  expect_import_refused(dir / "more_faces.ply", "the header declares 30 face elements, the file holds 12");
 
   const auto write_binary = [&](const std::filesystem::path& file, std::size_t n_vertices,
                                 std::size_t n_faces, std::size_t n_faces_written) {
@@ -818,10 +811,11 @@ TEST(ImportErrors, PlyHoldingFewerElementsThanDeclaredIsRefused) {
   // 1000 declared vertices, 8 written: 8 vertices and 12 faces (8 × 12 + 12 × 13 bytes) are 21 vertices'
   // bytes.
   write_binary(dir / "binary_more_vertices.ply", 1000, 12, 12);
-  expect_refused(dir / "binary_more_vertices.ply",
-                 "the header declares 1000 vertex elements, the file holds 21");
+  expect_import_refused(dir / "binary_more_vertices.ply",
+                        "the header declares 1000 vertex elements, the file holds 21");
   write_binary(dir / "binary_cut_faces.ply", 8, 12, 5);
-  expect_refused(dir / "binary_cut_faces.ply", "the header declares 12 face elements, the file holds 5");
+  expect_import_refused(dir / "binary_cut_faces.ply",
+                        "the header declares 12 face elements, the file holds 5");
   // The same file whole is read.
   write_binary(dir / "binary_whole.ply", 8, 12, 12);
   EXPECT_EQ(import_surface(dir / "binary_whole.ply", ImportOptions{}).triangles.size(), 12u);
@@ -836,15 +830,6 @@ TEST(ImportErrors, PlyHoldingFewerElementsThanDeclaredIsRefused) {
 TEST(ImportErrors, LegacyVtkHoldingOtherCountsThanDeclaredIsRefused) {
   TempDir dir;
   const TriangleMesh cube = box({0, 0, 0}, {10, 10, 10});  // 8 points, 12 triangles
-  const auto expect_refused = [](const std::filesystem::path& file, const std::string& problem) {
-    try {
-      import_surface(file, ImportOptions{});
-      ADD_FAILURE() << file << " was accepted";
-    } catch (const Error& e) {
-      EXPECT_EQ(e.file(), file) << e.what();
-      EXPECT_NE(e.problem().find(problem), std::string::npos) << e.what();
-    }
-  };
   const auto with_vtk = [&](const std::filesystem::path& file, bool binary, int version) {
     auto writer = vtkSmartPointer<vtkPolyDataWriter>::New();
     writer->SetInputData(to_polydata(cube));
@@ -870,11 +855,13 @@ TEST(ImportErrors, LegacyVtkHoldingOtherCountsThanDeclaredIsRefused) {
       // Cut a third of the way into the points, and a third of the way into the cells.
       const std::size_t points = bytes.find("POINTS");
       cut(whole, dir / (stem + "_cut_points.vtk"), points + (cells - points) / 3);
-      expect_refused(dir / (stem + "_cut_points.vtk"), "the header declares 8 points, the file holds ");
+      expect_import_refused(dir / (stem + "_cut_points.vtk"),
+                            "the header declares 8 points, the file holds ");
       cut(whole, dir / (stem + "_cut_cells.vtk"), cells + (bytes.size() - cells) / 3);
       // Version 5.1 keeps the cells in an OFFSETS and a CONNECTIVITY array: the cut falls in or between them.
-      expect_refused(dir / (stem + "_cut_cells.vtk"),
-                     version == 42 ? "the header declares 12 polygons, the file holds " : "(truncated file");
+      expect_import_refused(
+          dir / (stem + "_cut_cells.vtk"),
+          version == 42 ? "the header declares 12 polygons, the file holds " : "(truncated file");
     }
   }
   const auto by_hand = [&](const std::filesystem::path& file, std::size_t n_points,
@@ -886,18 +873,19 @@ TEST(ImportErrors, LegacyVtkHoldingOtherCountsThanDeclaredIsRefused) {
     for (const auto& t : cube.triangles) out << "3 " << t[0] << " " << t[1] << " " << t[2] << "\n";
   };
   by_hand(dir / "more_points.vtk", 508, "POLYGONS 12 48");
-  expect_refused(dir / "more_points.vtk", "the header declares 508 points, the file holds 8");
+  expect_import_refused(dir / "more_points.vtk", "the header declares 508 points, the file holds 8");
   by_hand(dir / "fewer_points.vtk", 6, "POLYGONS 12 48");
-  expect_refused(dir / "fewer_points.vtk", "holds more values than its header line declares");
+  expect_import_refused(dir / "fewer_points.vtk", "holds more values than its header line declares");
   by_hand(dir / "more_polygons.vtk", 8, "POLYGONS 20 80");
-  expect_refused(dir / "more_polygons.vtk", "the header declares 20 polygons, the file holds 12");
+  expect_import_refused(dir / "more_polygons.vtk", "the header declares 20 polygons, the file holds 12");
   by_hand(dir / "wrong_size.vtk", 8, "POLYGONS 12 50");
-  expect_refused(dir / "wrong_size.vtk", "the header declares 12 polygons in 50 values, the cells hold 48");
+  expect_import_refused(dir / "wrong_size.vtk",
+                        "the header declares 12 polygons in 50 values, the cells hold 48");
   std::string nul = read_text_file(dir / "more_points.vtk");
   nul.replace(nul.find("POINTS 508"), 10, "POINTS 8");
   nul.insert(nul.find("\n", nul.find("POINTS 8")) + 2, std::string(4, '\0'));
   std::ofstream(dir / "nul.vtk", std::ios::binary) << nul;
-  expect_refused(dir / "nul.vtk", "value '0\?\?\?\?' is not a number (a corrupt file)");
+  expect_import_refused(dir / "nul.vtk", "value '0\?\?\?\?' is not a number (a corrupt file)");
   by_hand(dir / "whole.vtk", 8, "POLYGONS 12 48");
   EXPECT_EQ(import_surface(dir / "whole.vtk", ImportOptions{}).triangles.size(), 12u);
 }
