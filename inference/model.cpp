@@ -76,6 +76,7 @@ solver::SimulationResult SolverModel::simulate_at(const std::vector<double>& x) 
   options.initial_state = settings_.initial_state;
   options.fixed_periods = settings_.fixed_periods;
   options.record_point_means = false;
+  options.impulse_cache = &impulse_cache_;
   int planned = 0;
   if (settings_.min_steps_per_period) {
     planned = solver::plan_simulation(network_, params, inflow, options).n_steps_per_period;

@@ -18,6 +18,7 @@
 #include "graph/network.h"
 #include "inference/parameter_keys.h"
 #include "inference/quantities.h"
+#include "solver/impulse_cache.h"
 #include "solver/inflow.h"
 #include "solver/parameters.h"
 #include "solver/simulation.h"
@@ -78,6 +79,7 @@ class SolverModel : public Model {
   const Network& network() const { return network_; }
   const std::vector<ParameterKey>& keys() const { return keys_; }
   const std::vector<OutputQuantity>& outputs() const { return outputs_; }
+  const solver::ImpulseResponseCache& impulse_cache() const { return impulse_cache_; }
   SolverRunSettings& settings() { return settings_; }
   const SolverRunSettings& settings() const { return settings_; }
 
@@ -107,6 +109,9 @@ class SolverModel : public Model {
     std::shared_ptr<const solver::SimulationState> state;
     long last_use = 0;
   };
+  // The structured trees' impulse responses of every run so far: where the free parameters are not
+  // the trees', every run after the first builds none.
+  mutable solver::ImpulseResponseCache impulse_cache_;
   mutable std::mutex warm_mutex_;
   mutable std::map<GridKey, WarmState> warm_states_;
   mutable long warm_uses_ = 0;

@@ -12,5 +12,6 @@ hepaflow_add_library(hepaflow_structured_tree
 # its parameter file (reader and writer), result writers and `hepaflow solve`.
 hepaflow_add_library(hepaflow_solver
   SOURCES parameters.cpp parameter_writer.cpp inflow.cpp lax_wendroff.cpp boundary.cpp junction.cpp outlets.cpp
+          impulse_cache.cpp
           simulation.cpp results.cpp results_vtp.cpp pvd_series.cpp olufsen_format.cpp solve.cpp command.cpp
   LINKS hepaflow_structured_tree hepaflow_network hepaflow_plot hepaflow_vtkio hepaflow_core OpenMP::OpenMP_CXX)

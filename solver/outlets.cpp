@@ -52,7 +52,8 @@ OutletMemory outlet_memory(const OutletParameters& p, const SolverParameters& al
 }
 
 Outlet::Outlet(const OutletParameters& p, const SolverParameters& all, double r_out_cm, double dt_s,
-               int n_steps_per_period, double q_initial, bool naive_convolution)
+               int n_steps_per_period, double q_initial, bool naive_convolution,
+               ImpulseResponseCache* impulse_cache)
     : kind_(p.kind), dt_(dt_s) {
   switch (kind_) {
     case OutletKind::kResistance:
@@ -73,7 +74,9 @@ Outlet::Outlet(const OutletParameters& p, const SolverParameters& all, double r_
       p_ref_ = outlet_reference_pressure(p, all);
       const StructuredTreeParameters tree = structured_tree_of(p, all, r_out_cm);
       tree.check();
-      z_ = structured_tree_impulse_response(tree, n_steps_per_period, all.numerics.impedance_harmonics);
+      z_ = impulse_cache
+               ? *impulse_cache->response(tree, n_steps_per_period, all.numerics.impedance_harmonics)
+               : structured_tree_impulse_response(tree, n_steps_per_period, all.numerics.impedance_harmonics);
       steady_resistance_ = dt_s * std::accumulate(z_.begin(), z_.end(), 0.0);
       naive_ = naive_convolution;
       reset(q_initial);

@@ -10,6 +10,7 @@
 #include <memory>
 #include <vector>
 
+#include "solver/impulse_cache.h"
 #include "solver/outlet_convolution.h"
 #include "solver/parameters.h"
 #include "solver/structured_tree.h"
@@ -49,8 +50,10 @@ class Outlet {
  public:
   // `dt_s` and `n_steps_per_period` are the solver's; `r_out_cm` the terminal's outlet radius (the
   // tree's root); `q_initial` the flow assumed for all steps before t = 0.
+  // A structured tree's impulse response comes from `impulse_cache` when one is given.
   Outlet(const OutletParameters& params, const SolverParameters& all, double r_out_cm, double dt_s,
-         int n_steps_per_period, double q_initial, bool naive_convolution = false);
+         int n_steps_per_period, double q_initial, bool naive_convolution = false,
+         ImpulseResponseCache* impulse_cache = nullptr);
 
   // p = a + b·q for the coming step (p in dyn/cm^2, q in cm^3/s).
   void affine(double& a, double& b) const;

@@ -545,9 +545,9 @@ class Run {
       try {
         const auto i = static_cast<std::size_t>(terminals[t]);
         const Vessel& vessel = network_.vessels[i];
-        outlets_[i] =
-            std::make_unique<Outlet>(params_.outlet_of(vessel.id), params_, vessel.radius_out, dt_,
-                                     plan_.n_steps_per_period, initial_flow[i], options_.naive_convolution);
+        outlets_[i] = std::make_unique<Outlet>(params_.outlet_of(vessel.id), params_, vessel.radius_out, dt_,
+                                               plan_.n_steps_per_period, initial_flow[i],
+                                               options_.naive_convolution, options_.impulse_cache);
         result_.outlet_steady_resistance[i] = outlets_[i]->steady_resistance();
       } catch (const Error& e) {
         failures[t] = std::make_exception_ptr(Error(e, "outlet of vessel " + std::to_string(terminals[t])));

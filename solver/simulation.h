@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "graph/network.h"
+#include "solver/impulse_cache.h"
 #include "solver/inflow.h"
 #include "solver/outlets.h"
 #include "solver/parameters.h"
@@ -63,7 +64,10 @@ struct SimulationOptions {
   std::optional<int> fixed_periods;       // run exactly this many periods, no periodicity test
   std::optional<int> n_steps_per_period;  // override the automatic T/Δt (must satisfy CFL)
   bool naive_convolution = false;         // structured trees: the O(N)-per-step reference form
-  bool record_point_means = true;         // mean p, q, WSS at every grid point (for results.vtp)
+  // Structured trees' impulse responses shared with other runs (solver/impulse_cache.h; not owned):
+  // an ensemble's runs whose trees do not change build them once. The results are the same bits.
+  ImpulseResponseCache* impulse_cache = nullptr;
+  bool record_point_means = true;  // mean p, q, WSS at every grid point (for results.vtp)
   // The recorded time series keep every k-th step, k the smallest giving at most this many samples
   // per period: memory then grows with the network, not with the number of steps.
   int max_samples_per_period = 2048;

@@ -201,6 +201,37 @@ TEST_F(Sensitivity, SolverOutputsDoNotDependOnTheEvaluationOrder) {
   }
 }
 
+// Runs whose trees do not change share their impulse responses (solver/impulse_cache.h): over a
+// vessel stiffness, every run after the first builds none, and a run from the cache gives the same
+// bits as one that computed its own.
+TEST_F(Sensitivity, RunsWithTheSameTreesShareTheirImpulseResponses) {
+  const Network network = solver::testing::three_vessel_tree();
+  const fs::path inflow_file = "sample_data/inflow/hlhs_portal_vein.csv";
+  const solver::SolverParameters params =
+      solver::read_parameters("sample_data/params/healthy_hlhs/portal_vein.toml");
+  const std::vector<ParameterKey> keys = {parse_parameter_key("wall.k3_g_per_cm_s2", "test", "key 0")};
+  const std::vector<OutputQuantity> outputs = {{0, Location::kMid, Quantity::kPMean},
+                                               {0, Location::kMid, Quantity::kPPulse}};
+  const auto make_model = [&] {
+    auto model =
+        std::make_unique<SolverModel>(network, params, "portal_vein.toml",
+                                      solver::read_inflow_samples(inflow_file), inflow_file, keys, outputs);
+    model->settings().min_steps_per_period = 2048;
+    model->settings().fixed_periods = 2;
+    return model;
+  };
+  const std::unique_ptr<SolverModel> ensemble = make_model();
+  std::vector<double> last;
+  for (const double k3 : {2e5, 4e5, 8e5}) last = ensemble->evaluate({k3});
+  const std::size_t n_terminals = network.terminal_ids().size();
+  // One response per distinct tree (terminals of equal radius share one), and the second and third
+  // runs take every outlet's from the cache (the first may find some too: its outlets are built on
+  // several threads).
+  EXPECT_LE(ensemble->impulse_cache().size(), n_terminals);
+  EXPECT_GE(ensemble->impulse_cache().hits(), 2 * n_terminals);
+  EXPECT_EQ(make_model()->evaluate({8e5}), last);
+}
+
 // The solver as the model, through the `hepaflow sensitivity` driver: on every sample the terminal
 // outflows add up to the inflow's mean (mass conservation of the periodic state), whatever the
 // parameters.
