@@ -162,28 +162,31 @@ TEST_F(Sensitivity, OneAndTwoMpiRanksWriteIdenticalFiles) {
   }
 }
 
+// The solver model of the 3-vessel portal-like tree (healthy HLHS parameters and inflow) over `keys`,
+// each run `periods` fixed periods of 2048 steps.
+std::unique_ptr<SolverModel> three_vessel_model(const std::vector<ParameterKey>& keys,
+                                                const std::vector<OutputQuantity>& outputs, int periods) {
+  const fs::path inflow_file = "sample_data/inflow/hlhs_portal_vein.csv";
+  auto model = std::make_unique<SolverModel>(
+      solver::testing::three_vessel_tree(),
+      solver::read_parameters("sample_data/params/healthy_hlhs/portal_vein.toml"), "portal_vein.toml",
+      solver::read_inflow_samples(inflow_file), inflow_file, keys, outputs);
+  model->settings().min_steps_per_period = 2048;
+  model->settings().fixed_periods = periods;
+  return model;
+}
+
 // A sample's outputs depend on the sample only (inference/evaluate.h), so the order in which points are
 // evaluated, and which points one model instance has run before, cannot change them: the solver model's
 // outputs at four points, evaluated forwards on one instance and in a shuffled order on another (on 2
 // threads, so that runs overlap), are the same bits.
 TEST_F(Sensitivity, SolverOutputsDoNotDependOnTheEvaluationOrder) {
-  const Network network = solver::testing::three_vessel_tree();
-  const fs::path inflow_file = "sample_data/inflow/hlhs_portal_vein.csv";
-  const solver::SolverParameters params =
-      solver::read_parameters("sample_data/params/healthy_hlhs/portal_vein.toml");
   const std::vector<ParameterKey> keys = {parse_parameter_key("outlet.lrr", "test", "key 0"),
                                           parse_parameter_key("wall.k3_g_per_cm_s2", "test", "key 1")};
   const std::vector<OutputQuantity> outputs = {{0, Location::kMid, Quantity::kPMean},
                                                {0, Location::kMid, Quantity::kPPulse},
                                                {1, Location::kDist, Quantity::kQMean}};
-  const auto make_model = [&] {
-    auto model =
-        std::make_unique<SolverModel>(network, params, "portal_vein.toml",
-                                      solver::read_inflow_samples(inflow_file), inflow_file, keys, outputs);
-    model->settings().min_steps_per_period = 2048;
-    model->settings().fixed_periods = 3;
-    return model;
-  };
+  const auto make_model = [&] { return three_vessel_model(keys, outputs, 3); };
   const std::vector<std::vector<double>> points = {{30.0, 2e5}, {60.0, 8e5}, {45.0, 4e5}, {30.0, 8e5}};
   const std::unique_ptr<SolverModel> forwards_model = make_model();
   std::vector<std::vector<double>> forwards;
@@ -205,25 +208,14 @@ TEST_F(Sensitivity, SolverOutputsDoNotDependOnTheEvaluationOrder) {
 // vessel stiffness, every run after the first builds none, and a run from the cache gives the same
 // bits as one that computed its own.
 TEST_F(Sensitivity, RunsWithTheSameTreesShareTheirImpulseResponses) {
-  const Network network = solver::testing::three_vessel_tree();
-  const fs::path inflow_file = "sample_data/inflow/hlhs_portal_vein.csv";
-  const solver::SolverParameters params =
-      solver::read_parameters("sample_data/params/healthy_hlhs/portal_vein.toml");
   const std::vector<ParameterKey> keys = {parse_parameter_key("wall.k3_g_per_cm_s2", "test", "key 0")};
   const std::vector<OutputQuantity> outputs = {{0, Location::kMid, Quantity::kPMean},
                                                {0, Location::kMid, Quantity::kPPulse}};
-  const auto make_model = [&] {
-    auto model =
-        std::make_unique<SolverModel>(network, params, "portal_vein.toml",
-                                      solver::read_inflow_samples(inflow_file), inflow_file, keys, outputs);
-    model->settings().min_steps_per_period = 2048;
-    model->settings().fixed_periods = 2;
-    return model;
-  };
+  const auto make_model = [&] { return three_vessel_model(keys, outputs, 2); };
   const std::unique_ptr<SolverModel> ensemble = make_model();
   std::vector<double> last;
   for (const double k3 : {2e5, 4e5, 8e5}) last = ensemble->evaluate({k3});
-  const std::size_t n_terminals = network.terminal_ids().size();
+  const std::size_t n_terminals = solver::testing::three_vessel_tree().terminal_ids().size();
   // One response per distinct tree (terminals of equal radius share one), and the second and third
   // runs take every outlet's from the cache (the first may find some too: its outlets are built on
   // several threads).
