@@ -37,7 +37,9 @@ void GraphOptions::check() const {
 GraphResult build_network(const std::vector<CenterlinePolyline>& paths, LengthUnit length_unit,
                           const GraphOptions& options, const std::filesystem::path& file) {
   options.check();
-  BuiltTree built = build_tree(paths, length_unit, options.tree, file);
+  TreeBuildOptions tree_options = options.tree;
+  tree_options.max_daughters = options.junctions.max_daughters;
+  BuiltTree built = build_tree(paths, length_unit, tree_options, file);
   GraphResult result;
   result.network = std::move(built.network);
   result.network.name = options.name;

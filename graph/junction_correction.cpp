@@ -315,16 +315,19 @@ CorrectedJunctions correct_and_merge_junctions(Network& network, const JunctionC
       result.shifts = std::move(shifts);
       return result;
     }
-    // The closest first; a vessel next to one already folded waits for the next round, in which its
-    // junctions are corrected again with the merged junction's daughters.
+    // The closest first; a vessel next to one already folded, or a sibling of one (whose junction
+    // has grown, so that the daughter limit would be judged on stale counts), waits for the next
+    // round, in which its junctions are corrected again with the merged junction's daughters.
     std::set<int> folded;
+    std::set<int> grown;  // the parents of folded vessels
     for (const CloseJunctions& c : candidates) {
       const Vessel& v = network.vessels[static_cast<std::size_t>(c.id)];
-      const bool next_to_folded =
-          folded.count(*v.parent) != 0 || std::any_of(v.children.begin(), v.children.end(),
-                                                      [&](int child) { return folded.count(child) != 0; });
+      const bool next_to_folded = folded.count(*v.parent) != 0 || grown.count(*v.parent) != 0 ||
+                                  std::any_of(v.children.begin(), v.children.end(),
+                                              [&](int child) { return folded.count(child) != 0; });
       if (next_to_folded) continue;
       folded.insert(c.id);
+      grown.insert(*v.parent);
       result.merges.push_back(
           merge_report(v, corrected.vessels[static_cast<std::size_t>(c.id)], c, options, unit));
     }

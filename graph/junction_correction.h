@@ -75,6 +75,8 @@ struct JunctionCorrectionOptions {
   // Close junctions are not merged into one of more daughters than this (0: no limit). 4: a vascular
   // junction splits in two, now and then in three or four; what has more is branches parting in turn
   // that a thick slice or a bulb brought close together, and it stays a short chain of junctions.
+  // build_network also gives it to the tree builder (TreeBuildOptions::max_daughters), which traces
+  // no junction of more.
   int max_daughters = 4;
 
   template <class Fields>
@@ -89,7 +91,7 @@ struct JunctionCorrectionOptions {
       "corrected junctions closer than this many radii of the vessel between them are one junction (0: "
       "never)");
     f("junction_max_daughters", max_daughters,
-      "close junctions are not merged into one of more daughters than this (0: no limit)");
+      "no junction gets more daughters than this, as traced or by merging close ones (0: no limit)");
   }
   void check() const;
 };

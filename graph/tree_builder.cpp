@@ -5,6 +5,8 @@
 #include <limits>
 #include <optional>
 #include <sstream>
+#include <unordered_map>
+#include <utility>
 
 #include "graph/tree_edit.h"
 #include "pipeline/error.h"
@@ -250,7 +252,63 @@ class Builder {
         format_point(position_of(path.points.back())) + " (a duplicate path): removed, it adds no vessel");
   }
 
-  void build_group(const std::vector<Member>& group, std::optional<int> parent) {
+  // More daughters than max_daughters at one junction are branches parting in turn that a bulb or a
+  // thick slice brought within junction_merge_radii of each other. The leaving daughters are ordered
+  // by where they leave the reference; those past the widest gap between consecutive leavings (among
+  // the splits that keep at most max_daughters here) go back to the reference's daughter and leave it
+  // at a junction of their own downstream, so that the vessel between the two junctions is as long as
+  // the paths allow. Paths ending within merge_arc are stubs, not branches (they end at the junction
+  // and are removed as duplicates or spurs): they neither count nor move, which also keeps a comb of
+  // stubs linear. Returns whether any daughter went back.
+  bool defer_late_daughters(const std::vector<Member>& group, const std::vector<PairSeparation>& from_ref,
+                            double merge_arc, std::vector<std::vector<Member>>& daughters) const {
+    if (options_.max_daughters <= 0 || daughters.size() <= static_cast<std::size_t>(options_.max_daughters))
+      return false;
+    const auto is_stub = [&](const std::vector<Member>& daughter) {
+      return std::all_of(daughter.begin(), daughter.end(),
+                         [&](const Member& m) { return remaining_arc(m) <= merge_arc; });
+    };
+    const auto n_branches =
+        static_cast<std::size_t>(1 + std::count_if(daughters.begin() + 1, daughters.end(),
+                                                   [&](const auto& d) { return !is_stub(d); }));
+    if (n_branches <= static_cast<std::size_t>(options_.max_daughters)) return false;
+    std::unordered_map<std::size_t, double> leaves_at;  // path -> arc where it leaves the reference
+    for (std::size_t i = 1; i < group.size(); ++i) leaves_at[group[i].path_idx] = from_ref[i].arc;
+    std::vector<std::vector<Member>> kept{std::move(daughters.front())};
+    std::vector<std::pair<double, std::vector<Member>>> leaving;
+    for (std::size_t d = 1; d < daughters.size(); ++d) {
+      if (is_stub(daughters[d])) {
+        kept.push_back(std::move(daughters[d]));
+        continue;
+      }
+      double first = std::numeric_limits<double>::infinity();
+      for (const Member& member : daughters[d]) first = std::min(first, leaves_at.at(member.path_idx));
+      leaving.emplace_back(first, std::move(daughters[d]));
+    }
+    std::stable_sort(leaving.begin(), leaving.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    const std::size_t max_kept = static_cast<std::size_t>(options_.max_daughters) - 1;
+    std::size_t n_kept = 1;
+    double widest_gap = -1.0;
+    for (std::size_t j = 1; j <= max_kept; ++j) {
+      const double gap = leaving[j].first - leaving[j - 1].first;
+      if (gap > widest_gap) {
+        widest_gap = gap;
+        n_kept = j;
+      }
+    }
+    for (std::size_t j = 0; j < leaving.size(); ++j) {
+      std::vector<Member>& into = j < n_kept ? kept.emplace_back() : kept.front();
+      into.insert(into.end(), leaving[j].second.begin(), leaving[j].second.end());
+    }
+    daughters = std::move(kept);
+    return true;
+  }
+
+  // `needs_trunk`: the group holds daughters deferred from the junction at its start
+  // (defer_late_daughters), which must leave at a junction of their own, past a trunk of at least one
+  // segment, even where they diverged from the reference before that junction.
+  void build_group(const std::vector<Member>& group, std::optional<int> parent, bool needs_trunk = false) {
     if (group.size() == 1) return add_terminal(group.front(), parent);
     const Member& ref = group.front();
     const Path& ref_path = paths_[ref.path_idx];
@@ -278,9 +336,14 @@ class Builder {
       }
     }
     group_leaving(group, leaving, merge_arc, daughters);
+    const bool deferred = defer_late_daughters(group, from_ref, merge_arc, daughters);
 
-    const Eigen::Vector3d junction = from_ref[first_idx].junction;
-    const std::size_t ref_junction_idx = index_near(ref, junction, s_min);
+    Eigen::Vector3d junction = from_ref[first_idx].junction;
+    std::size_t ref_junction_idx = index_near(ref, junction, s_min);
+    if (needs_trunk && ref_junction_idx == ref.start_idx && ref.start_idx + 1 < ref_path.points.size()) {
+      ref_junction_idx = std::max(arc_matched_idx(ref_path, ref.start_idx, s_min), ref.start_idx + 1);
+      junction = position_of(ref_path.points[ref_junction_idx]);
+    }
     CenterlinePolyline trunk = slice(ref_path.points, ref.start_idx, ref_junction_idx);
     std::optional<int> attach = parent;
     if (trunk.size() >= 2 && arc_length(trunk) > 0.0) {
@@ -291,9 +354,9 @@ class Builder {
                       ": there is no common trunk to be the root vessel (are they from one inlet?)");
     }
     const double junction_arc = ref_path.cumulative[ref_junction_idx] - ref_path.cumulative[ref.start_idx];
-    for (std::vector<Member>& daughter : daughters) {
-      for (Member& member : daughter) member.start_idx = index_near(member, junction, junction_arc);
-      build_group(daughter, attach);
+    for (std::size_t d = 0; d < daughters.size(); ++d) {
+      for (Member& member : daughters[d]) member.start_idx = index_near(member, junction, junction_arc);
+      build_group(daughters[d], attach, d == 0 && deferred);
     }
   }
 
@@ -313,6 +376,8 @@ void TreeBuildOptions::check() const {
                  "must be positive and below {sphere_fraction}");
   require_option(junction_merge_radii >= 0.0, "junction_merge_radii", "must be zero or positive");
   require_option(cycle_max_radii >= 0.0, "cycle_max_radii", "must be zero or positive");
+  require_option(max_daughters == 0 || max_daughters >= 2, "junction_max_daughters",
+                 "must be 0 or at least 2");
 }
 
 BuiltTree build_tree(const std::vector<CenterlinePolyline>& paths, LengthUnit length_unit,

@@ -39,6 +39,10 @@ struct TreeBuildOptions {
   // Two paths that separate and run together again within this many radii enclose a tiny cycle,
   // which is removed (they stay one vessel).
   double cycle_max_radii = 6.0;
+  // No junction gets more daughters than this (0: no limit): the paths that leave last go on with the
+  // reference path to a junction of their own. Not a key of its own: build_network sets it from
+  // junction_max_daughters (JunctionCorrectionOptions), one limit for junctions traced and merged.
+  int max_daughters = 4;
 
   template <class Fields>
   void fields(Fields& f) {

@@ -26,8 +26,12 @@ struct SurfaceOptions {
   // A mask whose largest voxel spacing exceeds this multiple of its smallest (CT with thick slices)
   // is contoured from its signed distance interpolated onto isotropic voxels (shape-based
   // interpolation) instead of from its voxels: a vessel then runs smoothly between slices instead of
-  // in slice-thick steps, whose corners become spurious branches. 0: never.
-  double anisotropy_limit = 0.0;
+  // in slice-thick steps, whose corners become spurious branches. 0: never. 2, chosen by measurement
+  // on 0.95 x 0.95 x 3.75 mm grids: on eight thick-slice phantom trees the cleaned networks reach 101
+  // of the 143 true terminals instead of 87, with fewer unmatched ones (26 against 31); on the MSD
+  // hepatic veins the terminals shorter than two parent radii fall from 27% to 12%. Grids of 1.25 mm
+  // slices at 0.7 mm pixels (ratio 1.8) are contoured voxel by voxel as before.
+  double anisotropy_limit = 2.0;
 
   template <class Fields>
   void fields(Fields& f) {

@@ -45,13 +45,14 @@ inline TestPhantom make_test_phantom(const std::string& test_name, double size, 
 }
 
 // `phantom_folder` is what make_phantom wrote; `tree` is "portal_vein" or "hepatic_artery".
-inline TriangleMesh truth_mask_surface(const std::filesystem::path& phantom_folder, const std::string& tree) {
+inline TriangleMesh truth_mask_surface(const std::filesystem::path& phantom_folder, const std::string& tree,
+                                       const SurfaceOptions& options = {}) {
   const LabelMap labels = read_label_map(phantom_folder / "truth" / (tree + ".mask.nii.gz"));
   Mask mask;
   mask.geometry = labels.geometry;
   mask.voxels.reserve(labels.voxels.size());
   for (std::int32_t label : labels.voxels) mask.voxels.push_back(label != 0 ? 1 : 0);
-  return extract_surface(mask, SurfaceOptions{}, tree);
+  return extract_surface(mask, options, tree);
 }
 
 // The zero set of the signed distance to the truth network's tubes, sampled every `voxel_mm` and

@@ -42,8 +42,9 @@ struct Case {
 
 // The centerline stage on the truth mask's extracted surface, from the true inlet, as graph paths.
 std::vector<CenterlinePolyline> pipeline_centerlines(const fs::path& folder, const Network& truth,
-                                                     const std::string& tree) {
-  const TriangleMesh surface = test::truth_mask_surface(folder, tree);
+                                                     const std::string& tree,
+                                                     const SurfaceOptions& surface_options = {}) {
+  const TriangleMesh surface = test::truth_mask_surface(folder, tree, surface_options);
   CenterlineOptions options;
   const Point3 inlet = truth.root().points.front().position;
   options.inlet = {inlet[0], inlet[1], inlet[2]};
@@ -305,11 +306,28 @@ std::vector<int> reached_truth_terminals(const Network& built, const Network& tr
   return reached;
 }
 
-// Thick slices (0.95 x 0.95 x 3.75 mm, the MSD label map's grid): the cleaning rules, which remove the
-// traces that thick slices make (graph/cleaning.h), lose no real branch: every truth terminal that a
-// terminal of the uncleaned network reaches is still reached after cleaning, and no cleaned terminal is
-// shorter than two parent radii.
-TEST(GraphPipelinePhantom, ThickSliceCleaningLosesNoRealBranch) {
+// The terminals of `built` that reach no truth terminal (see reached_truth_terminals): spurs.
+std::size_t unmatched_terminals(const Network& built, const Network& truth) {
+  std::size_t n = 0;
+  for (int id : built.terminal_ids()) {
+    Network alone;
+    alone.vessels = {built.vessels[static_cast<std::size_t>(id)]};
+    alone.vessels.front().id = 0;
+    alone.vessels.front().parent.reset();
+    if (reached_truth_terminals(alone, truth).empty()) ++n;
+  }
+  return n;
+}
+
+// Thick slices (0.95 x 0.95 x 3.75 mm, the MSD label map's grid). The surface is contoured from the
+// mask's signed distance on isotropic voxels (SurfaceOptions::anisotropy_limit, on by default): its
+// network must reach at least the true terminals that the voxel-by-voxel contour's does, with no more
+// terminals that reach none (on this phantom 21 of 27 against 17, two such against three). The cleaning
+// rules, which remove the traces that thick slices make (graph/cleaning.h), lose no real branch: every
+// truth terminal that a terminal of the uncleaned network reaches is still reached after cleaning. At
+// most 20% of the terminals are shorter than two parent radii (issue 14's bound for thick-slice label
+// maps; the truth has none, and a real branch whose junction the slices moved downstream can be).
+TEST(GraphPipelinePhantom, ThickSliceSurfaceAndCleaningLoseNoRealBranch) {
   Progress::set_quiet(true);
   const test::TestPhantom phantom =
       test::make_test_phantom("test_graph_pipeline_phantom", 1.0, 1, "portal_vein", {0.95, 0.95, 3.75});
@@ -321,17 +339,33 @@ TEST(GraphPipelinePhantom, ThickSliceCleaningLosesNoRealBranch) {
   const GraphResult cleaned = build_network(paths, LengthUnit::kMillimetre, GraphOptions{}, "thick");
   const std::vector<int> before = reached_truth_terminals(uncleaned, phantom.truth);
   const std::vector<int> after = reached_truth_terminals(cleaned.network, phantom.truth);
-  std::printf(
-      "measured: thick-slice phantom portal vein: truth %zu terminals; uncleaned %zu terminals reaching %zu "
-      "of them; cleaned %zu terminals (%zu removals) reaching %zu\n",
-      phantom.truth.terminal_ids().size(), uncleaned.terminal_ids().size(), before.size(),
-      cleaned.network.terminal_ids().size(), cleaned.removals.size(), after.size());
-  EXPECT_EQ(after, before);
+
+  SurfaceOptions voxel_contour;
+  voxel_contour.anisotropy_limit = 0.0;
+  const GraphResult stepped =
+      build_network(pipeline_centerlines(phantom.folder, phantom.truth, "portal_vein", voxel_contour),
+                    LengthUnit::kMillimetre, GraphOptions{}, "thick, voxel contour");
+  const std::vector<int> stepped_reached = reached_truth_terminals(stepped.network, phantom.truth);
+
+  std::size_t n_short = 0;
   for (int id : cleaned.network.terminal_ids()) {
     const Vessel& v = cleaned.network.vessels[static_cast<std::size_t>(id)];
-    const Vessel& parent = cleaned.network.vessels[static_cast<std::size_t>(*v.parent)];
-    EXPECT_GE(v.length, 2.0 * parent.radius_out) << "terminal " << id;
+    if (v.length < 2.0 * cleaned.network.vessels[static_cast<std::size_t>(*v.parent)].radius_out) ++n_short;
   }
+  const std::size_t n_terminals = cleaned.network.terminal_ids().size();
+  const std::size_t n_unmatched = unmatched_terminals(cleaned.network, phantom.truth);
+  const std::size_t n_stepped_unmatched = unmatched_terminals(stepped.network, phantom.truth);
+  std::printf(
+      "measured: thick-slice phantom portal vein: truth %zu terminals; uncleaned %zu terminals reaching %zu "
+      "of them; cleaned %zu terminals (%zu removals) reaching %zu, %zu reaching none, %zu shorter than two "
+      "parent radii; voxel-by-voxel contour: %zu terminals reaching %zu, %zu reaching none\n",
+      phantom.truth.terminal_ids().size(), uncleaned.terminal_ids().size(), before.size(), n_terminals,
+      cleaned.removals.size(), after.size(), n_unmatched, n_short, stepped.network.terminal_ids().size(),
+      stepped_reached.size(), n_stepped_unmatched);
+  EXPECT_EQ(after, before);
+  EXPECT_GE(after.size(), stepped_reached.size());
+  EXPECT_LE(n_unmatched, n_stepped_unmatched);
+  EXPECT_LE(static_cast<double>(n_short), 0.2 * static_cast<double>(n_terminals));
   std::filesystem::remove_all(phantom.folder);
 }
 

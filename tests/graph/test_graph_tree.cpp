@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -162,6 +163,47 @@ TEST(GraphTree, ThreeDaughtersLeavingTogetherFormOneTrifurcation) {
   const std::vector<int> match = testing::match_vessels(result.network, truth);
   expect_same_topology(result.network, truth, match);
   EXPECT_EQ(result.network.vessels[0].children.size(), 3u);
+}
+
+// Six daughters leaving together, as the branches that a bulb or a thick slice brings together at one
+// spot: no junction gets more than junction_max_daughters (4), each daughter is still a vessel of its
+// own ending where its true vessel does, and the vessel between the junctions runs along the axis.
+TEST(GraphTree, SixDaughtersLeavingTogetherMakeJunctionsOfAtMostFour) {
+  TrueTree truth;
+  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
+  truth.add_root({0, 0, 0}, z, 40.0, 5.0, 5.0);
+  for (int k = 0; k < 6; ++k) {
+    const double around = 2.0 * std::numbers::pi * k / 6.0;
+    truth.add_vessel(0, tilt(z, Eigen::Vector3d(std::cos(around), std::sin(around), 0.0), 50.0), 30.0, 1.5,
+                     1.5);
+  }
+  GraphOptions no_limit;
+  no_limit.junctions.max_daughters = 0;
+  const GraphResult unlimited = build(truth.vmtk_paths(PathStyle{}), no_limit);
+  // The premise: traced without the limit, one junction of six.
+  ASSERT_EQ(unlimited.network.vessels[0].children.size(), 6U);
+
+  const GraphResult result = build(truth.vmtk_paths(PathStyle{}));
+  std::size_t most_daughters = 0;
+  for (const Vessel& v : result.network.vessels) most_daughters = std::max(most_daughters, v.children.size());
+  EXPECT_LE(most_daughters, 4U);
+  const std::vector<int> terminals = result.network.terminal_ids();
+  std::printf("measured: six daughters leaving together: %zu vessels; root %zu daughters;",
+              result.network.vessels.size(), result.network.vessels[0].children.size());
+  for (const Vessel& v : result.network.vessels) {
+    if (v.parent && !v.is_terminal()) std::printf(" vessel %d between junctions, %.2f mm", v.id, v.length);
+  }
+  std::printf("\n");
+  ASSERT_EQ(terminals.size(), 6U);
+  std::vector<int> reached;
+  for (int id : terminals) {
+    const Eigen::Vector3d end =
+        position_of(result.network.vessels[static_cast<std::size_t>(id)].points.back());
+    reached.push_back(truth.nearest_vessel(end));
+  }
+  std::sort(reached.begin(), reached.end());
+  EXPECT_EQ(std::unique(reached.begin(), reached.end()), reached.end()) << "a daughter is traced twice";
+  EXPECT_EQ(reached.front(), 1);
 }
 
 // A trifurcation whose third daughter leaves late: two daughters 20 degrees apart stay inside each
@@ -408,7 +450,10 @@ TEST(GraphTree, ManyThinDaughtersOfOneJunctionAreEachAVessel) {
       path.push_back(make_point(Eigen::Vector3d(0.0, 0.0, 20.0) + 0.5 * i * direction, 0.05));
     paths.push_back(std::move(path));
   }
-  const GraphResult result = build(paths);
+  // Without the daughter limit, which would make the star a chain of junctions.
+  GraphOptions no_limit;
+  no_limit.junctions.max_daughters = 0;
+  const GraphResult result = build(paths, no_limit);
   ASSERT_EQ(result.network.vessels.size(), static_cast<std::size_t>(kDaughters) + 1);
   EXPECT_EQ(result.network.vessels[0].children.size(), static_cast<std::size_t>(kDaughters));
   EXPECT_TRUE(result.removals.empty());

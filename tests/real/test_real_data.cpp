@@ -4,6 +4,7 @@
 //    widest vessel, it starts where the trunk enters the margin, every outlet lies within the margin,
 //    none on the inlet's cap, none twice; at most 20% of the terminals are shorter than two parent
 //    radii and no junction has more than 4 daughters; perfuse leaves out an outlet far from the tissue.
+//    The hepatic veins of the same map keep the same two bounds.
 //  - SimVascular's demo aorta (closed surface in cm, caps labelled by ModelFaceID): the inlet is on
 //    the inlet cap (face 3), one outlet on each iliac cap (faces 4, 5), no spur on the inlet's cap;
 //    its whitespace inflow.flow reads.
@@ -67,6 +68,33 @@ fs::path temp_folder(const std::string& name) {
 double distance(const Point& a, const Point& b) { return std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]); }
 
 double max_radius(const Vessel& v) { return std::max(v.radius_in, v.radius_out); }
+
+// Thick-slice spurs (3.75 mm slices): issue 14's bounds are at most 20% of the terminals shorter than
+// two parent radii and no junction of more than 4 daughters (a vessel's true daughters part at distinct
+// points, and a CT-resolved tree has short terminals where a small branch leaves a wide one, not as the
+// rule).
+struct ThickSliceShape {
+  std::size_t n_terminals = 0;
+  std::size_t n_short = 0;  // terminals shorter than two parent radii
+  std::size_t most_daughters = 0;
+  double short_share() const { return static_cast<double>(n_short) / static_cast<double>(n_terminals); }
+};
+
+ThickSliceShape thick_slice_shape(const Network& network) {
+  ThickSliceShape shape;
+  shape.n_terminals = network.terminal_ids().size();
+  for (const Vessel& v : network.vessels) {
+    shape.most_daughters = std::max(shape.most_daughters, v.children.size());
+    if (v.is_terminal() && v.length < 2.0 * network.vessels[static_cast<std::size_t>(*v.parent)].radius_out)
+      ++shape.n_short;
+  }
+  return shape;
+}
+
+void expect_thick_slice_bounds(const ThickSliceShape& shape) {
+  EXPECT_LE(shape.short_share(), 0.20);
+  EXPECT_LE(shape.most_daughters, 4U);
+}
 
 class RealData : public ::testing::Test {
  protected:
@@ -138,25 +166,46 @@ TEST_F(RealData, MsdPortalVeinClippedToTheLiverHasItsTrunkAsRootAndOutletsInTheM
       EXPECT_GT(distance(lines.outlets_mm[a], lines.outlets_mm[b]), 0.1) << "outlets " << a << ", " << b;
     }
   }
-  // Thick-slice spurs (3.75 mm slices): at most 20% of the terminals shorter than two parent radii and
-  // no junction of more than 4 daughters (the issue's bounds; a vessel's true daughters part at
-  // distinct points, and a CT-resolved portal tree has short terminals where a branch leaves the
-  // field, not as the rule).
-  std::size_t n_short = 0, most_daughters = 0;
-  for (const Vessel& v : network.vessels) {
-    most_daughters = std::max(most_daughters, v.children.size());
-    if (v.is_terminal() && v.length < 2.0 * network.vessels[static_cast<std::size_t>(*v.parent)].radius_out)
-      ++n_short;
-  }
-  const std::size_t n_terminals = network.terminal_ids().size();
-  const double short_share = static_cast<double>(n_short) / static_cast<double>(n_terminals);
+  const ThickSliceShape shape = thick_slice_shape(network);
   std::printf(
       "measured: %zu vessels, %zu terminals, root radius %.2f mm (widest %.2f), length %.1f mm; outlets at "
       "most %.2f mm from the liver; terminals shorter than 2 parent radii %zu (%.0f%%); most daughters %zu\n",
-      network.vessels.size(), n_terminals, max_radius(network.root()), widest, network.root().length,
-      worst_outlet_d, n_short, 100.0 * short_share, most_daughters);
-  EXPECT_LE(short_share, 0.20);
-  EXPECT_LE(most_daughters, 4U);
+      network.vessels.size(), shape.n_terminals, max_radius(network.root()), widest, network.root().length,
+      worst_outlet_d, shape.n_short, 100.0 * shape.short_share(), shape.most_daughters);
+  expect_thick_slice_bounds(shape);
+  fs::remove_all(out);
+}
+
+// The hepatic veins of the same label map (label 1), unclipped: they leave the liver into the vena
+// cava, whose end is the widest opening. The surface is contoured by shape-based interpolation
+// (SurfaceOptions::anisotropy_limit); voxel by voxel, 14 of 52 terminals were shorter than two parent
+// radii (27%).
+TEST_F(RealData, MsdHepaticVeinsOnThickSlicesKeepTheSpurBounds) {
+  REQUIRE_REAL_DATA("msd_hepaticvessel_002");
+  const fs::path dir = real_data() / "msd_hepaticvessel_002";
+  const fs::path out = temp_folder("msd-hv");
+  SegmentOptions options;
+  options.input = {dir / "hepaticvessel_002_vsnet.nii.gz"};
+  options.output = out;
+  options.qc = false;
+  options.structures = {parse_structure_argument("hepatic_veins=1", true)};
+  run_segment(options);
+  const TriangleMesh surface = read_centerline_surface(out / "hepatic_veins.stl", ImportOptions{});
+  const CenterlineResult lines = compute_centerlines(surface, CenterlineOptions{}, "hepatic veins");
+  const Network network =
+      build_network(test::graph_paths(lines), LengthUnit::kMillimetre, GraphOptions{}, "hepatic veins")
+          .network;
+  double widest = 0.0;
+  for (const Vessel& v : network.vessels) widest = std::max(widest, max_radius(v));
+  const ThickSliceShape shape = thick_slice_shape(network);
+  std::printf(
+      "measured: hepatic veins: %zu vessels, %zu terminals, root radius %.2f mm (widest %.2f); terminals "
+      "shorter than 2 parent radii %zu (%.0f%%); most daughters %zu\n",
+      network.vessels.size(), shape.n_terminals, max_radius(network.root()), widest, shape.n_short,
+      100.0 * shape.short_share(), shape.most_daughters);
+  // The vena cava's end is the root, up to the radius estimate's spread (5%, as above).
+  EXPECT_GE(max_radius(network.root()), 0.95 * widest);
+  expect_thick_slice_bounds(shape);
   fs::remove_all(out);
 }
 
