@@ -147,4 +147,41 @@ std::vector<std::filesystem::path> write_qc_images(const std::filesystem::path& 
   return written;
 }
 
+std::array<double, 3> qc_crossing_mm(const std::vector<QcOverlay>& overlays, const ImageGeometry& geometry) {
+  const Mask* smallest = nullptr;
+  std::size_t smallest_count = 0;
+  for (const QcOverlay& overlay : overlays) {
+    const Mask& mask = *overlay.mask;
+    const auto count = static_cast<std::size_t>(std::count_if(mask.voxels.begin(), mask.voxels.end(),
+                                                              [](std::uint8_t v) { return v != 0; }));
+    if (count > 0 && (smallest == nullptr || count < smallest_count)) {
+      smallest = &mask;
+      smallest_count = count;
+    }
+  }
+  if (smallest == nullptr) return volume_centre_mm(geometry);
+  const ImageGeometry& g = smallest->geometry;
+  std::array<std::vector<std::size_t>, 3> per_slice{std::vector<std::size_t>(g.size[0]),
+                                                    std::vector<std::size_t>(g.size[1]),
+                                                    std::vector<std::size_t>(g.size[2])};
+  for (std::size_t k = 0; k < g.size[2]; ++k) {
+    for (std::size_t j = 0; j < g.size[1]; ++j) {
+      for (std::size_t i = 0; i < g.size[0]; ++i) {
+        if (smallest->voxels[g.linear_idx(i, j, k)] == 0) continue;
+        ++per_slice[0][i];
+        ++per_slice[1][j];
+        ++per_slice[2][k];
+      }
+    }
+  }
+  std::array<double, 3> median_idx{};
+  for (int a = 0; a < 3; ++a) {
+    std::size_t below = 0;
+    std::size_t idx = 0;
+    while (2 * (below + per_slice[a][idx]) < smallest_count) below += per_slice[a][idx++];
+    median_idx[a] = static_cast<double>(idx);
+  }
+  return g.physical_from_index(median_idx);
+}
+
 }  // namespace hepaflow

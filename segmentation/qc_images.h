@@ -27,6 +27,13 @@ std::vector<std::filesystem::path> write_qc_images(const std::filesystem::path& 
                                                    const std::array<double, 3>& through_mm, double window_lo,
                                                    double window_hi);
 
+// Where the QC slices should cross (LPS): the median voxel, axis by axis, of the smallest non-empty
+// overlay mask (the volume's centre if all are empty). A median is the coordinate of one of its
+// voxels, so each of the three slices cuts that structure, however small, curved or scattered; the
+// centre of the masks' box, or of the volume, may miss a small vessel tree while the liver around it
+// fills the picture.
+std::array<double, 3> qc_crossing_mm(const std::vector<QcOverlay>& overlays, const ImageGeometry& geometry);
+
 // The LPS position of the volume's centre.
 std::array<double, 3> volume_centre_mm(const ImageGeometry& geometry);
 

@@ -500,23 +500,6 @@ Inputs read_inputs(SegmentOptions& options) {
   return inputs;
 }
 
-// The LPS centre of the box holding every voxel of the masks: where the QC slices cut the structures
-// (the volume's centre may miss a small vessel tree altogether).
-std::array<double, 3> masks_centre_mm(const std::map<std::string, Mask>& masks,
-                                      const ImageGeometry& geometry) {
-  std::array<double, 3> lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
-  for (const auto& [name, mask] : masks) {
-    const std::optional<VoxelBox> box = nonzero_box(mask);
-    if (!box) continue;
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], static_cast<double>(box->lo[a]));
-      hi[a] = std::max(hi[a], static_cast<double>(box->hi[a]));
-    }
-  }
-  if (lo[0] > hi[0]) return volume_centre_mm(geometry);
-  return geometry.physical_from_index({0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])});
-}
-
 }  // namespace
 
 namespace {
@@ -581,7 +564,8 @@ Volume take_qc_volume(Inputs& inputs, double& label_max) {
   return volume;
 }
 
-// The QC pictures: through the centre of all structures, and through the first seed of each seeded one.
+// The QC pictures: through the smallest structure's median voxel, and through the first seed of each
+// seeded one.
 std::vector<std::filesystem::path> write_qc_pictures(const SegmentOptions& options, const Volume& volume,
                                                      bool labels, double label_max,
                                                      const std::map<std::string, Mask>& masks,
@@ -592,7 +576,7 @@ std::vector<std::filesystem::path> write_qc_pictures(const SegmentOptions& optio
   const double hi = labels ? label_max : options.qc_window_hi;
   const std::filesystem::path folder = options.output / "qc";
   std::vector<std::filesystem::path> written =
-      write_qc_images(folder, "", volume, overlays, masks_centre_mm(masks, geometry), lo, hi);
+      write_qc_images(folder, "", volume, overlays, qc_crossing_mm(overlays, geometry), lo, hi);
   for (const StructureSpec& s : options.structures) {
     if (s.seeds_mm.empty()) continue;
     for (const auto& file :

@@ -20,6 +20,7 @@
 #include "pipeline/error.h"
 #include "pipeline/options.h"
 #include "pipeline/progress.h"
+#include "segmentation/qc_images.h"
 #include "segmentation/segment.h"
 #include "segmentation/segment_command.h"
 #include "segmentation/surface_extraction.h"
@@ -494,6 +495,46 @@ TEST_F(SegmentTest, HalfMaximumBoundaryFollowsEachVesselsOwnContrast) {
   StructureSpec label = parse_structure_argument("artery=3", true);
   label.half_maximum = true;
   EXPECT_THROW(check_structure(label, grid, "labels.nii.gz"), Error);
+}
+
+// Issue 14: the QC slices showed an empty slice for a small portal vein, crossing at the centre of the
+// box of all the masks (the liver's). They now cross at the smallest structure's median voxel: an
+// L-shaped vessel in one corner of a liver-sized mask, whose own box centre lies outside it too, is cut
+// by each of the three slices, and so is the liver around it.
+TEST_F(SegmentTest, QcSlicesCutTheSmallestStructure) {
+  ImageGeometry grid;
+  grid.size = {40, 40, 20};
+  grid.spacing_mm = {0.8, 0.8, 2.5};
+  grid.origin_mm = {-10.0, 5.0, 30.0};
+  Mask liver, vessel;
+  liver.geometry = vessel.geometry = grid;
+  liver.voxels.assign(grid.n_voxels(), 1);
+  vessel.voxels.assign(grid.n_voxels(), 0);
+  for (std::size_t i = 2; i < 12; ++i) vessel.voxels[grid.linear_idx(i, 3, 17)] = 1;  // along i ...
+  for (std::size_t k = 9; k < 18; ++k) vessel.voxels[grid.linear_idx(2, 3, k)] = 1;   // ... then along k
+  const std::array<double, 3> crossing = qc_crossing_mm({{"liver", &liver}, {"vessel", &vessel}}, grid);
+  const std::array<double, 3> index = grid.index_from_physical(crossing);
+  std::array<std::size_t, 3> slice{};
+  for (int a = 0; a < 3; ++a) {
+    EXPECT_NEAR(index[a], std::round(index[a]), 1e-9) << "axis " << a << ": a voxel's slice";
+    slice[a] = static_cast<std::size_t>(std::lround(index[a]));
+  }
+  // Each slice (i, j or k fixed) holds vessel voxels.
+  for (int a = 0; a < 3; ++a) {
+    std::size_t n_cut = 0;
+    for (std::size_t k = 0; k < grid.size[2]; ++k)
+      for (std::size_t j = 0; j < grid.size[1]; ++j)
+        for (std::size_t i = 0; i < grid.size[0]; ++i) {
+          const std::array<std::size_t, 3> ijk{i, j, k};
+          n_cut += ijk[a] == slice[a] && vessel.voxels[grid.linear_idx(i, j, k)] != 0;
+        }
+    EXPECT_GT(n_cut, 0U) << "the slice across axis " << a << " misses the vessel";
+  }
+  // With no voxel in any mask, the volume's centre.
+  Mask empty = vessel;
+  empty.voxels.assign(grid.n_voxels(), 0);
+  const std::array<double, 3> centre = qc_crossing_mm({{"empty", &empty}}, grid);
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(centre[a], volume_centre_mm(grid)[a], 1e-9);
 }
 
 TEST_F(SegmentTest, StructureArgumentSyntax) {
