@@ -312,13 +312,33 @@ std::size_t widest_inlet(const std::vector<Candidate>& ends, const CappedSurface
   return capped.ends.empty() ? end_with_a_trunk(ends, graph, widest, doubts) : widest;
 }
 
-// The end nearest the --inlet seed, with a warning when even that one is far from it.
+// The end nearest the --inlet seed, with a warning when even that one is far from it. A seed farther
+// from every end than the ends' own extent (the diagonal of their box, at least 10 mm) belongs to no
+// end of this surface: another frame (RAS for LPS, cm for mm) or another case, refused.
 std::size_t inlet_nearest_seed(const std::vector<Candidate>& ends, const Point3& seed,
-                               CenterlineResult& result) {
+                               const std::filesystem::path& surface_file, CenterlineResult& result) {
   const std::size_t nearest = best_end(ends, [&](const Candidate& c, const Candidate& best) {
     return distance_mm(c.position_mm, seed) < distance_mm(best.position_mm, seed);
   });
   const double snapped_mm = distance_mm(ends[nearest].position_mm, seed);
+  Point3 lo = ends.front().position_mm, hi = lo;
+  for (const Candidate& c : ends) {
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], c.position_mm[a]);
+      hi[a] = std::max(hi[a], c.position_mm[a]);
+    }
+  }
+  constexpr double kMinExtentMm = 10.0;
+  const double extent_mm = std::max(distance_mm(lo, hi), kMinExtentMm);
+  if (!(snapped_mm <= extent_mm)) {
+    char text[256];
+    std::snprintf(
+        text, sizeof text,
+        "the seed lies %.4g mm from the surface's nearest end, farther than the ends' own extent "
+        "(%.4g mm): is it in another frame (RAS rather than LPS, cm rather than mm) or of another case?",
+        snapped_mm, extent_mm);
+    throw Error(surface_file, "--inlet " + point_text(seed), text);
+  }
   if (snapped_mm > 2.0 * ends[nearest].radius_mm) {
     char text[256];
     std::snprintf(text, sizeof text, "the --inlet seed lies %.3g mm (%.2g radii) from the nearest end, at ",
@@ -330,9 +350,11 @@ std::size_t inlet_nearest_seed(const std::vector<Candidate>& ends, const Point3&
 
 std::size_t choose_inlet(const std::vector<Candidate>& ends, const CappedSurface& capped,
                          const VoronoiGraph& graph, const CenterlineOptions& options,
-                         std::vector<std::string>& doubts, CenterlineResult& result) {
+                         const std::filesystem::path& surface_file, std::vector<std::string>& doubts,
+                         CenterlineResult& result) {
   if (options.inlet.empty()) return widest_inlet(ends, capped, graph, doubts);
-  return inlet_nearest_seed(ends, Point3{options.inlet[0], options.inlet[1], options.inlet[2]}, result);
+  return inlet_nearest_seed(ends, Point3{options.inlet[0], options.inlet[1], options.inlet[2]}, surface_file,
+                            result);
 }
 
 // The --outlets points, each on the medial axis.
@@ -440,7 +462,8 @@ EndChoice choose_ends(const CappedSurface& capped, const VoronoiGraph& graph,
   result.n_closed_ends = static_cast<std::size_t>(
       std::count_if(ends.begin(), ends.end(), [](const Candidate& c) { return c.end.is_tip; }));
   EndChoice choice;
-  const std::size_t inlet_idx = choose_inlet(ends, capped, graph, options, choice.inlet_doubts, result);
+  const std::size_t inlet_idx =
+      choose_inlet(ends, capped, graph, options, surface_file, choice.inlet_doubts, result);
   const Candidate& inlet_end = ends[inlet_idx];
   choice.inlet = inlet_end.end;
   choice.inlet_end_as_outlet = inlet_end.end;

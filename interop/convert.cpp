@@ -56,7 +56,18 @@ std::vector<std::filesystem::path> convert(const ConvertOptions& options) {
     model.notes.push_back("parameters taken from " + options.params.string() + " (--params)");
   }
   if (!options.inflow.empty()) model.inflow = solver::read_inflow_samples(options.inflow);
+  // What was read is checked as `solve` would check it, before anything is written: a reader takes
+  // what its format holds (a 1e300, a NaN, a file cut short), and a converted case must not fail only
+  // later, in another tool.
   validate_network(model.network, options.input);
+  const std::filesystem::path& params_source = options.params.empty() ? options.input : options.params;
+  model.params.check(params_source);
+  if (model.inflow) {
+    const std::filesystem::path& inflow_source = options.inflow.empty() ? options.input : options.inflow;
+    const std::vector<double>& t_s = model.inflow->t_s;
+    const double period_s = model.has_params || t_s.empty() ? model.params.flow.period_s : t_s.back();
+    solver::InflowWaveform(model.inflow->t_s, model.inflow->q_ml_per_s, period_s, inflow_source);
+  }
   std::vector<std::string> notes = model.notes;
   const std::vector<std::filesystem::path> written = to.write(model, options.output, notes);
   for (const std::string& note : notes) Progress::note("convert: note: " + note);

@@ -51,8 +51,13 @@ std::vector<double> smoothed(const std::vector<double>& counts, double n_values,
 }  // namespace
 
 void KlOptions::check() const {
-  require_option(bins >= 1, "bins", "must be at least 1, got " + std::to_string(bins));
-  require_option(max_bins >= 1, "max_bins", "must be at least 1, got " + std::to_string(max_bins));
+  // A histogram of more bins than this holds nothing the samples can fill (a perfusion map has some
+  // 1e5-1e6 points), and 1e9 bins took 16 GB before failing.
+  constexpr int kMostBins = 1'000'000;
+  require_option(bins >= 1 && bins <= kMostBins, "bins",
+                 "must be between 1 and " + std::to_string(kMostBins) + ", got " + std::to_string(bins));
+  require_option(max_bins >= 1 && max_bins <= kMostBins, "max_bins",
+                 "must be between 1 and " + std::to_string(kMostBins) + ", got " + std::to_string(max_bins));
   require_option(pseudo_count >= 0.0 && std::isfinite(pseudo_count), "pseudo_count",
                  "must be finite and non-negative, got " + std::to_string(pseudo_count));
 }

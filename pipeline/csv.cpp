@@ -1,15 +1,23 @@
 #include "pipeline/csv.h"
 
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <optional>
 #include <sstream>
+#include <string_view>
+#include <system_error>
 
 #include "pipeline/atomic_file.h"
 #include "pipeline/error.h"
 
 namespace hepaflow {
 namespace {
+
+// Written by write_csv before the header and checked by read_csv: a table cut short at a line
+// boundary reads as a whole one otherwise (a terminal file losing half its outlets, say).
+constexpr const char* kRowsComment = "# rows: ";
 
 std::vector<std::string> split_fields(const std::string& line) {
   std::vector<std::string> fields;
@@ -61,9 +69,16 @@ CsvTable read_csv(const std::filesystem::path& file) {
   CsvTable table;
   std::string line;
   std::size_t line_number = 0;
+  std::optional<std::size_t> declared_rows;
   while (std::getline(in, line)) {
     ++line_number;
     if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.starts_with(kRowsComment)) {
+      const std::string count = line.substr(std::string_view(kRowsComment).size());
+      std::size_t n = 0;
+      const auto [end, error] = std::from_chars(count.data(), count.data() + count.size(), n);
+      if (error == std::errc() && end == count.data() + count.size()) declared_rows = n;
+    }
     if (line.find_first_not_of(" \t") == std::string::npos || line[0] == '#') continue;
     std::vector<std::string> fields = split_fields(line);
     if (table.header.empty()) {
@@ -85,6 +100,12 @@ CsvTable read_csv(const std::filesystem::path& file) {
   }
   if (table.header.empty()) throw Error(file, "", "empty file (no header line)");
   if (table.rows.empty()) throw Error(file, "", "no data rows");
+  if (declared_rows && *declared_rows != table.rows.size()) {
+    throw Error(file, "rows",
+                "the file declares " + std::to_string(*declared_rows) + " data rows ('" + kRowsComment +
+                    std::to_string(*declared_rows) + "') and holds " + std::to_string(table.rows.size()) +
+                    ": truncated? (if rows were removed on purpose, remove that line too)");
+  }
   return table;
 }
 
@@ -92,6 +113,7 @@ void write_csv(const std::filesystem::path& file, const CsvTable& table,
                const std::vector<std::string>& comments) {
   write_stream_atomically(file, [&](std::ostream& out) {
     for (const std::string& comment : comments) out << "# " << comment << '\n';
+    out << kRowsComment << table.rows.size() << '\n';
     for (std::size_t i = 0; i < table.header.size(); ++i) out << (i ? "," : "") << table.header[i];
     out << '\n';
     out.precision(10);

@@ -18,7 +18,9 @@ struct CsvTable {
   std::vector<double> column_values(const std::string& name, const std::filesystem::path& file) const;
 };
 
-// Reads a comma-separated table; lines starting with '#' are comments (units, provenance).
+// Reads a comma-separated table; lines starting with '#' are comments (units, provenance). A comment
+// "# rows: N" (write_csv writes one) declares the number of data rows, and a table holding another
+// number is an Error: a file cut short at a line boundary is no whole table.
 // Every row must have as many numeric fields as the header, each a finite number ("nan" and "inf" are
 // Errors naming the line and column). An empty table is an Error.
 CsvTable read_csv(const std::filesystem::path& file);

@@ -15,15 +15,18 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <toml.hpp>
 #include <type_traits>
 #include <vector>
@@ -114,6 +117,26 @@ inline CLI::Validator finite_number_validator(const std::string& key) {
       "", "finite");
 }
 
+// An integer flag's text that overflows its type is refused: CLI11 saturates it silently (a seed of
+// 99999999999999999999 ran as 18446744073709551615).
+template <class Integer>
+CLI::Validator integer_range_validator(const std::string& key) {
+  return CLI::Validator(
+      [key](std::string& text) {
+        Integer value{};
+        const char* first = text.data() + (text.starts_with('+') ? 1 : 0);
+        const auto [end, error] = std::from_chars(first, text.data() + text.size(), value);
+        if (error == std::errc::result_out_of_range) {
+          throw OptionError(key, "must be an integer between " +
+                                     std::to_string(std::numeric_limits<Integer>::min()) + " and " +
+                                     std::to_string(std::numeric_limits<Integer>::max()) + ", got '" + text +
+                                     "'");
+        }
+        return std::string();
+      },
+      "", "integer range");
+}
+
 struct CliBinder {
   CLI::App& app;
 
@@ -138,6 +161,7 @@ struct CliBinder {
   template <class T>
   static void check_finite(CLI::Option* option, const std::string& key, const T& /*field*/) {
     if constexpr (is_floating_option<T>::value) option->check(finite_number_validator(key));
+    if constexpr (std::is_integral_v<T>) option->check(integer_range_validator<T>(key));
   }
 };
 

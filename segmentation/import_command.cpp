@@ -8,6 +8,7 @@
 #include <numeric>
 
 #include "pipeline/error.h"
+#include "pipeline/format.h"
 #include "pipeline/manifest.h"
 #include "pipeline/options.h"
 #include "segmentation/surface_union.h"
@@ -150,6 +151,9 @@ void setup_import_command(CLI::App& app) {
     if (state->no_repair) options.repair = false;
     require(!(state->unite && state->allow_open),
             "--union needs closed parts: it cannot go with --allow-open");
+    // Checked whether or not --union is given: a bad value is a mistake either way.
+    require(std::isfinite(state->union_voxel_mm) && state->union_voxel_mm > 0.0,
+            "--union-voxel-mm: must be a positive number of mm, got " + format_number(state->union_voxel_mm));
     const ImportResult result =
         run_import(state->inputs, state->output, options, state->allow_open,
                    state->unite ? std::optional<double>(state->union_voxel_mm) : std::nullopt);

@@ -337,6 +337,8 @@ class NiftiHeader {
   int n_dimensions() const { return value<std::int16_t>(40); }
   double pixdim(int d) const { return value<float>(76 + 4 * static_cast<std::size_t>(d)); }
   double vox_offset() const { return value<float>(108); }
+  int datatype() const { return value<std::int16_t>(70); }
+  bool swapped() const { return swapped_; }
 
  private:
   template <class T>
@@ -377,6 +379,52 @@ void check_nifti_header(const NiftiFiles& files, const NiftiHeader& header) {
   }
 }
 
+// ITK's NIfTI reader turns NaN voxels of a float file into numbers, so validate_volume never sees
+// them: the voxels are checked as stored (float32 or float64, either byte order).
+template <class Float>
+std::optional<std::uintmax_t> first_non_finite(gzFile stream, std::uintmax_t n_bytes, bool swapped,
+                                               std::uintmax_t& n_non_finite) {
+  std::optional<std::uintmax_t> first;
+  std::vector<char> buffer(sizeof(Float) << 16);
+  std::uintmax_t n_seen = 0;
+  while (n_seen < n_bytes) {
+    const auto wanted = static_cast<unsigned>(std::min<std::uintmax_t>(buffer.size(), n_bytes - n_seen));
+    const int n_read = gzread(stream, buffer.data(), wanted);
+    if (n_read <= 0) break;
+    for (std::size_t at = 0; at + sizeof(Float) <= static_cast<std::size_t>(n_read); at += sizeof(Float)) {
+      std::array<char, sizeof(Float)> raw{};
+      std::memcpy(raw.data(), &buffer[at], sizeof(Float));
+      if (swapped) std::reverse(raw.begin(), raw.end());
+      if (std::isfinite(std::bit_cast<Float>(raw))) continue;
+      if (n_non_finite++ == 0) first = (n_seen + at) / sizeof(Float);
+    }
+    n_seen += static_cast<std::uintmax_t>(n_read);
+  }
+  return first;
+}
+
+void check_nifti_float_voxels(const NiftiFiles& files, const NiftiHeader& header, std::uintmax_t offset,
+                              std::uintmax_t n_bytes) {
+  constexpr int kFloat32 = 16;
+  constexpr int kFloat64 = 64;
+  if (header.datatype() != kFloat32 && header.datatype() != kFloat64) return;
+  gzFile stream = gzopen(files.data.c_str(), "rb");
+  require(stream != nullptr, files.data, "", "cannot open the file");
+  std::uintmax_t n_non_finite = 0;
+  std::optional<std::uintmax_t> first;
+  if (gzseek(stream, static_cast<z_off_t>(offset), SEEK_SET) >= 0) {
+    first = header.datatype() == kFloat32
+                ? first_non_finite<float>(stream, n_bytes, header.swapped(), n_non_finite)
+                : first_non_finite<double>(stream, n_bytes, header.swapped(), n_non_finite);
+  }
+  gzclose_r(stream);
+  if (!first) return;
+  throw Error(files.header, "voxel data",
+              std::to_string(n_non_finite) + " voxel" + (n_non_finite == 1 ? " is" : "s are") +
+                  " NaN or infinite (first: voxel " + std::to_string(*first) +
+                  "); every voxel needs a finite value (ITK's reader would replace them)");
+}
+
 void check_nifti_voxel_bytes(const NiftiFiles& files, const NiftiHeader& header, const itk::ImageIOBase& io) {
   const double vox_offset = files.single_file ? std::max(header.vox_offset(), 352.0) : header.vox_offset();
   if (!(vox_offset >= 0.0 && vox_offset < 1e15)) return;  // ITK refuses such an offset itself
@@ -387,6 +435,7 @@ void check_nifti_voxel_bytes(const NiftiFiles& files, const NiftiHeader& header,
                                                                                  : "the file";
   require_voxel_bytes(files.header, io.GetImageSizeInBytes(), n_bytes > offset ? n_bytes - offset : 0,
                       holder);
+  check_nifti_float_voxels(files, header, offset, io.GetImageSizeInBytes());
 }
 
 // MetaImage: a text header of "Key = value" lines ending with ElementDataFile. MetaIO cannot parse a

@@ -16,6 +16,9 @@ namespace {
 
 // A gap this large between the last sample and T is reported (the wrap is then more than a step).
 constexpr double kLongWrapFraction = 0.1;
+// The largest inflow magnitude read, mL/s: a human aorta peaks near 600 mL/s, so 1e5 is a unit
+// mistake or a corrupt number, whose steady state would overflow the wall law.
+constexpr double kMaxFlowMlPerS = 1e5;
 
 }  // namespace
 
@@ -36,7 +39,13 @@ InflowWaveform::InflowWaveform(std::vector<double> t_s, std::vector<double> q_ml
     const std::string item = "sample " + std::to_string(i + 1);
     require(std::isfinite(t_s_[i]) && std::isfinite(q_[i]), file, item, "not a finite number");
     if (i > 0) require(t_s_[i] > t_s_[i - 1], file, item, "t_s must increase strictly");
+    require(std::abs(q_[i]) <= kMaxFlowMlPerS, file, item,
+            "q = " + format_number(q_[i]) + " mL/s is no blood flow (at most " +
+                format_number(kMaxFlowMlPerS) + " mL/s in magnitude; is the file in other units?)");
   }
+  // Retrograde (negative) flow is real (hepatofugal portal flow); no flow at all is nothing to simulate.
+  require(std::any_of(q_.begin(), q_.end(), [](double q) { return q != 0.0; }), file, "q_ml_per_s",
+          "the flow is zero at every sample: there is no flow to simulate");
   require(t_s_.back() <= period_s_ + slack_s, file, "t_s",
           "the last sample (" + std::to_string(t_s_.back()) +
               " s) lies beyond the period T = " + std::to_string(period_s_) + " s of the parameter file");

@@ -159,6 +159,17 @@ SolverParameters read_parameters(const std::filesystem::path& file) {
     Progress::note(file.string() +
                    ": warning: the parameter file sets nothing; every value is hepaflow's "
                    "default (docs/formats.md)");
+  } else {
+    // So is one that lacks a physical section (a file cut short after [blood], say): said, naming
+    // them, for their defaults are another patient's values. [numerics] has defaults meant for any case.
+    std::string missing;
+    for (const char* section : {"blood", "wall", "flow", "outlet"}) {
+      if (root.count(section) == 0) missing += std::string(missing.empty() ? "" : ", ") + "[" + section + "]";
+    }
+    if (!missing.empty()) {
+      Progress::note(file.string() + ": warning: no " + missing +
+                     " section; its values are hepaflow's defaults (docs/formats.md). Truncated?");
+    }
   }
   SolverParameters p;
   const std::filesystem::path base = file.parent_path();

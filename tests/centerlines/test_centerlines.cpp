@@ -239,6 +239,37 @@ TEST_F(CenterlinesTest, YBifurcationMarchingCubes) {
   expect_inside(result, sdf);
 }
 
+// Issue 14/16: an --inlet seed is snapped to the nearest end. Three radii off that end it is taken,
+// with a warning naming the distance; a metre away (another frame or case) it belongs to no end of the
+// surface and is refused, naming the file, the seed and the distance.
+TEST_F(CenterlinesTest, AnInletSeedFarFromEveryEndIsAWarningOrARefusal) {
+  const Vec3 root{0, 0, 0};
+  const Vec3 junction{0, 0, 15};
+  const Vec3 left{-7, 0, 27};
+  const Vec3 right{7, 0, 27};
+  const auto sdf = [&](const Vec3& p) {
+    return std::min({capsule_sdf(p, root, junction, 2.0), capsule_sdf(p, junction, left, 1.5),
+                     capsule_sdf(p, junction, right, 1.5)});
+  };
+  const TriangleMesh mesh = test::make_implicit_surface(sdf, {-10, -3, -3}, {10, 3, 30}, 0.3);
+  CenterlineOptions options;
+  options.inlet = {0.0, 0.0, -6.0};  // three root radii below the root's end
+  const CenterlineResult near = compute_centerlines(mesh, options, "y.stl");
+  EXPECT_LT(test::distance(near.inlet_mm, root), 1.0);
+  ASSERT_EQ(near.warnings.size(), 1U);
+  EXPECT_NE(near.warnings.front().find("from the nearest end"), std::string::npos) << near.warnings.front();
+
+  options.inlet = {1000.0, 0.0, 0.0};
+  try {
+    compute_centerlines(mesh, options, "y.stl");
+    FAIL() << "a seed a metre away was taken";
+  } catch (const Error& error) {
+    EXPECT_EQ(error.file(), std::filesystem::path("y.stl"));
+    EXPECT_NE(error.item().find("--inlet"), std::string::npos) << error.what();
+    EXPECT_NE(error.problem().find("another frame"), std::string::npos) << error.what();
+  }
+}
+
 // Two legs of a hairpin 0.6 mm apart (radius 2 mm, axes 4.6 mm apart): the Delaunay tetrahedra span
 // the gap, but the centerline from one leg to the other must go round the bend.
 TEST_F(CenterlinesTest, TouchingVesselsPathGoesRoundTheBend) {

@@ -318,7 +318,10 @@ TEST(PerfuseOptions, BadValuesNameTheOption) {
   EXPECT_STREQ(error_of(options).as_flags().what(), "--height-px: must be at least 200 pixels");
   KlOptions kl;
   kl.bins = 0;
-  EXPECT_STREQ(error_of(kl).as_flags().what(), "--bins: must be at least 1, got 0");
+  EXPECT_STREQ(error_of(kl).as_flags().what(), "--bins: must be between 1 and 1000000, got 0");
+  // 1e9 bins ran out of memory (issue 16): refused before any is allocated.
+  kl.bins = 1'000'000'000;
+  EXPECT_STREQ(error_of(kl).as_flags().what(), "--bins: must be between 1 and 1000000, got 1000000000");
 }
 
 }  // namespace

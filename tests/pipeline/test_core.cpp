@@ -84,6 +84,30 @@ TEST(Csv, RoundTripAndErrorsNameTheLine) {
   EXPECT_THROW(read_csv(file), Error);
 }
 
+// Issue 16: a table that write_csv wrote and that lost rows at a line boundary (a copy cut short, half
+// a terminal file) read as a whole one. write_csv declares its rows; read_csv holds the file to them.
+TEST(Csv, ATableCutShortAtALineIsRefused) {
+  TempDir dir;
+  const auto file = dir.path() / "terminals.csv";
+  write_csv(file, {{"vessel_id", "q"}, {{1, 0.5}, {2, 0.25}, {3, 0.25}}}, {"flow in mL/s"});
+  std::string text = read_text_file(file);
+  EXPECT_NE(text.find("# rows: 3\n"), std::string::npos) << text;
+  EXPECT_EQ(read_csv(file).rows.size(), 3U);
+  text.erase(text.rfind("3,0.25\n"));  // the last row gone
+  write_text_atomically(file, text);
+  try {
+    read_csv(file);
+    ADD_FAILURE() << "a table short of a row was read";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.item(), "rows");
+    EXPECT_NE(e.problem().find("declares 3 data rows"), std::string::npos) << e.what();
+    EXPECT_NE(e.problem().find("holds 2"), std::string::npos) << e.what();
+  }
+  // Tables from elsewhere declare nothing and are read as they are.
+  write_text_atomically(file, "vessel_id,q\n1,0.5\n");
+  EXPECT_EQ(read_csv(file).rows.size(), 1U);
+}
+
 // strtod reads "nan", "inf", "-Infinity" in any case as numbers; a table cell must be finite.
 TEST(Csv, NonFiniteCellsAreRefusedNamingLineAndColumn) {
   TempDir dir;
@@ -198,6 +222,18 @@ TEST(Options, NonFiniteNumbersAreRefusedNamingTheKey) {
   app.parse(std::vector<std::string>{"1e300", "--step-mm", "-3", "--n-iterations"});
   EXPECT_EQ(options.step_mm, 1e300);
   EXPECT_EQ(options.n_iterations, -3);
+  // An integer that overflows its type is refused (CLI11 saturated it: a seed of 1e20 ran as 2^64 - 1).
+  DemoOptions overflowing;
+  CLI::App overflow_app;
+  add_cli_options(overflow_app, overflowing);
+  try {
+    overflow_app.parse(std::vector<std::string>{"99999999999999999999", "--n-iterations"});
+    ADD_FAILURE() << "an overflowing --n-iterations was accepted as " << overflowing.n_iterations;
+  } catch (const OptionError& e) {
+    EXPECT_NE(std::string(e.as_flags().what()).find("--n-iterations: must be an integer between"),
+              std::string::npos)
+        << e.as_flags().what();
+  }
 }
 
 TEST(Options, CommandLineFlagsFromTheSameDeclaration) {

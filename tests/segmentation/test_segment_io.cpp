@@ -519,6 +519,11 @@ TEST(SegmentIoCorrupt, NanOrInfiniteVoxelsAreRefusedWithTheirCount) {
   expect_error_containing([&] { read_label_map(folder / "nan.mha"); }, "3 voxels are NaN or infinite");
   write_nrrd(folder / "nan.nrrd", "", data);
   expect_error_containing([&] { read_volume(folder / "nan.nrrd"); }, "first: voxel 3");
+  // ITK's NIfTI reader replaces NaN voxels by numbers: they are found in the file's own bytes.
+  const double identity[3][4] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}};
+  write_nifti_by_hand(folder / "nan.nii", {4, 3, 2}, identity, {1, 1, 1}, values);
+  expect_error_containing([&] { read_volume(folder / "nan.nii"); }, "3 voxels are NaN or infinite");
+  expect_error_containing([&] { read_label_map(folder / "nan.nii"); }, "first: voxel 3");
 }
 
 // Issue 16 (found by scripts/bad_input_sweep.sh): a header ITK reads but cannot size, an unknown

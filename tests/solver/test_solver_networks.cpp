@@ -2,6 +2,7 @@
 // structured-tree outlets (mean pressure from Z(0), fast = naive convolution), the parameter and
 // Olufsen-format readers and the solve driver's files.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <complex>
@@ -276,6 +277,52 @@ TEST(SolveOptions, BadValuesNameTheOption) {
   ImpedanceOptions impedance;
   impedance.harmonics = -1;
   EXPECT_STREQ(error_of(impedance).as_flags().what(), "--harmonics: must be >= 0, got -1");
+}
+
+// Issue 16: inflow files that hold no blood flow are refused naming the file and the sample: flows of
+// 1e300 mL/s (the solver's steady state then overflowed the wall law, and `check` called the file
+// valid) and a flow that is zero at every sample (solved, its mass balance NaN). Retrograde flow is
+// read: hepatofugal portal flow is real.
+TEST(InflowFiles, FlowsThatAreNoBloodFlowAreRefusedNamingTheSample) {
+  const fs::path folder = fs::temp_directory_path() / ("hepaflow_inflow_" + std::to_string(::getpid()));
+  fs::create_directories(folder);
+  const auto inflow_file = [&](const std::string& name, const std::string& rows) {
+    const fs::path file = folder / name;
+    write_text_atomically(file, "t_s,q_ml_per_s\n" + rows);
+    return file;
+  };
+  const auto expect_refused = [&](const fs::path& file, const std::string& item, const std::string& text) {
+    try {
+      read_inflow(file, 1.0);
+      ADD_FAILURE() << file << " was read";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.file(), file);
+      EXPECT_EQ(e.item(), item) << e.what();
+      EXPECT_NE(e.problem().find(text), std::string::npos) << e.what();
+    }
+  };
+  expect_refused(inflow_file("huge.csv", "0,10\n0.5,1e300\n1,10\n"), "sample 2", "no blood flow");
+  expect_refused(inflow_file("zero.csv", "0,0\n0.5,0\n1,0\n"), "q_ml_per_s", "zero at every sample");
+  const InflowWaveform retrograde = read_inflow(inflow_file("retrograde.csv", "0,-3\n0.5,-5\n1,-3\n"), 1.0);
+  EXPECT_LT(retrograde.mean(), 0.0);
+  fs::remove_all(folder);
+}
+
+// Issue 16: a parameter file cut short after its first section ran on the defaults for the rest, saying
+// nothing. The sections it lacks are now named in a warning (and the values are still the defaults).
+TEST(ParameterFiles, AFileWithoutAPhysicalSectionIsSaidToUseDefaults) {
+  const fs::path folder = fs::temp_directory_path() / ("hepaflow_params_" + std::to_string(::getpid()));
+  fs::create_directories(folder);
+  const fs::path file = folder / "cut.toml";
+  write_text_atomically(file, "[blood]\ndensity_g_per_cm3 = 1.055\n");
+  Progress::set_quiet(false);
+  ::testing::internal::CaptureStderr();
+  const SolverParameters p = read_parameters(file);
+  const std::string said = ::testing::internal::GetCapturedStderr();
+  EXPECT_NE(said.find(file.string() + ": warning: no [wall], [flow], [outlet] section"), std::string::npos)
+      << said;
+  EXPECT_EQ(p.flow.period_s, SolverParameters{}.flow.period_s);
+  fs::remove_all(folder);
 }
 
 }  // namespace
