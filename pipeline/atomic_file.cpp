@@ -3,6 +3,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <fstream>
@@ -145,7 +146,7 @@ void write_text_atomically(const std::filesystem::path& destination, std::string
   write_stream_atomically(destination, [&](std::ostream& out) { out << text; });
 }
 
-std::string read_text_file(const std::filesystem::path& file) {
+std::string read_file_bytes(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   if (!in) {
     throw Error(file, "", std::filesystem::exists(file) ? "cannot open for reading" : "no such file");
@@ -153,6 +154,18 @@ std::string read_text_file(const std::filesystem::path& file) {
   std::ostringstream buffer;
   buffer << in.rdbuf();
   return buffer.str();
+}
+
+std::string read_text_file(const std::filesystem::path& file) {
+  std::string text = read_file_bytes(file);
+  // No text format hepaflow reads holds a NUL byte; a file that does is binary or corrupt (a write cut
+  // short on a crash leaves a run of them), and parsers that stop at the NUL would read on silently.
+  if (const std::size_t nul = text.find('\0'); nul != std::string::npos) {
+    const auto line = 1 + std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(nul), '\n');
+    throw Error(file, "line " + std::to_string(line) + " (byte " + std::to_string(nul + 1) + ")",
+                "holds a NUL byte: not a text file, or corrupt (a write cut short?)");
+  }
+  return text;
 }
 
 }  // namespace hepaflow

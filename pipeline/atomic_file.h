@@ -49,7 +49,9 @@ class OutputFolder {
   bool committed_ = false;
 };
 
-// Reads a whole file, or throws Error naming it.
+// Reads a whole file as it is (binary or text), or throws Error naming it.
+std::string read_file_bytes(const std::filesystem::path& file);
+// Reads a whole text file, or throws Error naming it (also when it holds a NUL byte: no text does).
 std::string read_text_file(const std::filesystem::path& file);
 
 }  // namespace hepaflow

@@ -39,7 +39,7 @@ double parse_number(const std::string& field, const std::filesystem::path& file,
   char* end = nullptr;
   errno = 0;
   const double value = std::strtod(field.c_str(), &end);
-  if (field.empty() || *end != '\0' || errno == ERANGE)
+  if (field.empty() || end != field.c_str() + field.size() || errno == ERANGE)
     throw Error(file, item, "not a number: '" + field + "'");
   if (!std::isfinite(value))
     throw Error(file, item, "'" + field + "' is not finite (a finite number is needed)");

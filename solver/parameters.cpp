@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "pipeline/error.h"
+#include "pipeline/format.h"
 #include "pipeline/options.h"
 #include "pipeline/progress.h"
 
@@ -38,24 +39,53 @@ std::map<int, P> read_overrides(const toml::table& root, const std::string& key,
   return overrides;
 }
 
+// Bounds far beyond any vessel's (an order of magnitude or more past the literature's extremes): a
+// value outside them is another unit or a corrupt number, which the solver carried to an overflow far
+// from its key (a density or a p0 of 1e300 ended in a NaN steady pressure or a junction's Newton
+// failing, naming the network, not the parameter).
+void require_within(double value, double lo, double hi, const std::filesystem::path& file,
+                    const std::string& key, const std::string& unit) {
+  require(std::isfinite(value) && value >= lo && value <= hi, file, key,
+          "must lie within [" + format_number(lo) + ", " + format_number(hi) + "] " + unit + ", got " +
+              format_number(value) + " (another unit, or a corrupt number?)");
+}
+
+constexpr double kMostPressureMmHg = 500.0;  // reference, venous and tree pressures, in magnitude
+// k1, k3, ks1, ks3 (Eh/r0), g/(cm s^2): arteries ~1e7; svOneDSolver's test cases make a wall nearly
+// rigid with k1 = 1e15.
+constexpr double kMostStiffness = 1e18;
+constexpr double kMostStiffnessExponent = 1e3;  // |k2|, |ks2|, 1/cm; the literature's -22 .. -35
+constexpr double kMostResistance = 1e12;        // dyn s/cm^5; a small organ's bed ~1e5
+constexpr double kMostCompliance = 1.0;         // cm^5/dyn; a whole arterial tree ~1e-3
+
 }  // namespace
 
 void BloodParameters::check(const std::filesystem::path& file) const {
   require(positive(density_g_per_cm3), file, "blood.density_g_per_cm3", "must be positive");
   require(positive(viscosity_g_per_cm_s), file, "blood.viscosity_g_per_cm_s", "must be positive");
+  require_within(density_g_per_cm3, 0.5, 2.0, file, "blood.density_g_per_cm3", "g/cm^3");
+  require_within(viscosity_g_per_cm_s, 0.0, 1.0, file, "blood.viscosity_g_per_cm_s", "g/(cm s)");
 }
 
 void WallParameters::check(const std::filesystem::path& file, const std::string& item) const {
   require(std::isfinite(p0_mmHg), file, item + ".p0_mmHg", "must be finite");
+  require_within(p0_mmHg, -kMostPressureMmHg, kMostPressureMmHg, file, item + ".p0_mmHg", "mmHg");
   if (law == WallLaw::kOlufsen) {
     require(std::isfinite(k1_g_per_cm_s2) && std::isfinite(k2_per_cm) && std::isfinite(k3_g_per_cm_s2), file,
             item, "k1, k2 and k3 must be finite");
     require(k1_g_per_cm_s2 >= 0.0 && k3_g_per_cm_s2 >= 0.0 && k1_g_per_cm_s2 + k3_g_per_cm_s2 > 0.0, file,
             item, "k1 and k3 must be non-negative and not both zero (Eh/r0 > 0)");
+    require_within(k1_g_per_cm_s2, 0.0, kMostStiffness, file, item + ".k1_g_per_cm_s2", "g/(cm s^2)");
+    require_within(k2_per_cm, -kMostStiffnessExponent, kMostStiffnessExponent, file, item + ".k2_per_cm",
+                   "1/cm");
+    require_within(k3_g_per_cm_s2, 0.0, kMostStiffness, file, item + ".k3_g_per_cm_s2", "g/(cm s^2)");
   } else {
     require(positive(young_modulus_g_per_cm_s2), file, item + ".young_modulus_g_per_cm_s2",
             "must be positive");
     require(positive(thickness_cm), file, item + ".thickness_cm", "must be positive");
+    require_within(young_modulus_g_per_cm_s2, 0.0, 10.0 * kMostStiffness, file,
+                   item + ".young_modulus_g_per_cm_s2", "g/(cm s^2)");
+    require_within(thickness_cm, 0.0, 2.0, file, item + ".thickness_cm", "cm");
   }
 }
 
@@ -76,21 +106,30 @@ double WallParameters::stiffness_derivative(double r0_cm) const {
 void FlowParameters::check(const std::filesystem::path& file) const {
   require(positive(period_s), file, "flow.period_s", "must be positive");
   require(positive(gamma), file, "flow.gamma", "must be positive");
+  // A heart beats at least every 10 s; 1e9 s overflowed the impulse response's sample count.
+  require_within(period_s, 0.0, 10.0, file, "flow.period_s", "s");
+  require_within(gamma, 0.0, 100.0, file, "flow.gamma", "(velocity profile exponent)");
 }
 
 void OutletParameters::check(const std::filesystem::path& file, const std::string& item) const {
   require(std::isfinite(p_venous_mmHg), file, item + ".p_venous_mmHg", "must be finite");
+  require_within(p_venous_mmHg, -kMostPressureMmHg, kMostPressureMmHg, file, item + ".p_venous_mmHg", "mmHg");
   switch (kind) {
     case OutletKind::kRcr:
       require(std::isfinite(r1_dyn_s_per_cm5) && r1_dyn_s_per_cm5 >= 0.0, file, item + ".r1_dyn_s_per_cm5",
               "must be non-negative");
       require(positive(r2_dyn_s_per_cm5), file, item + ".r2_dyn_s_per_cm5", "must be positive");
       require(positive(c_cm5_per_dyn), file, item + ".c_cm5_per_dyn", "must be positive");
+      require_within(r1_dyn_s_per_cm5, 0.0, kMostResistance, file, item + ".r1_dyn_s_per_cm5", "dyn s/cm^5");
+      require_within(r2_dyn_s_per_cm5, 0.0, kMostResistance, file, item + ".r2_dyn_s_per_cm5", "dyn s/cm^5");
+      require_within(c_cm5_per_dyn, 0.0, kMostCompliance, file, item + ".c_cm5_per_dyn", "cm^5/dyn");
       break;
     case OutletKind::kResistance:
       require(std::isfinite(resistance_dyn_s_per_cm5) && resistance_dyn_s_per_cm5 >= 0.0, file,
               item + ".resistance_dyn_s_per_cm5",
               "must be zero (the outlet holds p_venous_mmHg) or positive");
+      require_within(resistance_dyn_s_per_cm5, 0.0, kMostResistance, file, item + ".resistance_dyn_s_per_cm5",
+                     "dyn s/cm^5");
       break;
     case OutletKind::kStructuredTree:
       require(positive(tree.alpha) && tree.alpha < 1.0, file, item + ".alpha", "must be in (0, 1)");
@@ -98,6 +137,19 @@ void OutletParameters::check(const std::filesystem::path& file, const std::strin
       require(positive(tree.lrr), file, item + ".lrr", "must be positive");
       require(positive(tree.r_min_cm), file, item + ".r_min_cm", "must be positive");
       require(!p_ref_mmHg || std::isfinite(*p_ref_mmHg), file, item + ".p_ref_mmHg", "must be finite");
+      if (p_ref_mmHg)
+        require_within(*p_ref_mmHg, -kMostPressureMmHg, kMostPressureMmHg, file, item + ".p_ref_mmHg",
+                       "mmHg");
+      // lrr of the literature is 10 .. 60 and a tree's smallest radius some micrometres; the bounds
+      // keep a tree's segment count and its stiffness law finite.
+      require_within(tree.lrr, 0.0, 1e4, file, item + ".lrr", "(length / radius)");
+      require_within(tree.r_min_cm, 0.0, 1.0, file, item + ".r_min_cm", "cm");
+      require_within(tree.ks1_g_per_cm_s2, 0.0, kMostStiffness, file, item + ".ks1_g_per_cm_s2",
+                     "g/(cm s^2)");
+      require_within(tree.ks2_per_cm, -kMostStiffnessExponent, kMostStiffnessExponent, file,
+                     item + ".ks2_per_cm", "1/cm");
+      require_within(tree.ks3_g_per_cm_s2, 0.0, kMostStiffness, file, item + ".ks3_g_per_cm_s2",
+                     "g/(cm s^2)");
       break;
   }
 }

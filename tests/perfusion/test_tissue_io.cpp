@@ -83,7 +83,7 @@ TEST(TissueIo, TissueHoldingFewerPointsThanDeclaredIsRefused) {
   test::TempDir dir;
   const std::vector<Point3> points = {{1.5, -2.25, 3.0}, {4.0, 5.0, -6.5}, {-7.125, 8.0, 9.75}, {0, 0, 0}};
   write_binary_ply(dir.path() / "whole.ply", points);
-  const std::string whole = read_text_file(dir.path() / "whole.ply");
+  const std::string whole = read_file_bytes(dir.path() / "whole.ply");
   const std::size_t body = whole.find("end_header\n") + std::strlen("end_header\n");
   constexpr std::size_t kVertexBytes = 3 * sizeof(double) + 1;
   // Two and a half vertices: the body stops inside the third.
@@ -161,7 +161,7 @@ TEST(TissueIo, WrittenPlyAndVtpReadBack) {
   for (std::size_t i = 0; i < points.size(); ++i) {
     for (int axis = 0; axis < 3; ++axis) ASSERT_NEAR(from_ply[i][axis], points[i][axis], 1e-5);
   }
-  const std::string ply = read_text_file(dir.path() / "t.ply");
+  const std::string ply = read_file_bytes(dir.path() / "t.ply");
   EXPECT_NE(ply.find("property float flow_ml_s\nproperty int territory\n"), std::string::npos);
   EXPECT_NE(ply.find("comment positions LPS mm\n"), std::string::npos);
 

@@ -108,6 +108,22 @@ TEST(Csv, ATableCutShortAtALineIsRefused) {
   EXPECT_EQ(read_csv(file).rows.size(), 1U);
 }
 
+// Issue 16: a file whose end a crash left as a run of NUL bytes read as valid: strtod stopped at the
+// NUL inside "0.1908\0\0...2" and took 0.1908. No text hepaflow reads holds a NUL byte.
+TEST(Csv, NulBytesAreRefusedNamingTheLine) {
+  TempDir dir;
+  const auto file = dir.path() / "inflow.csv";
+  write_text_atomically(file, std::string("t_s,q_ml_per_s\n0,1\n0.19") + std::string(4, '\0') + "2,3\n");
+  try {
+    read_csv(file);
+    ADD_FAILURE() << "a NUL byte was read";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.item(), "line 3 (byte 24)");
+    EXPECT_NE(e.problem().find("NUL byte"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(read_file_bytes(file).size(), 31U);  // binary reads take them as they are
+}
+
 // strtod reads "nan", "inf", "-Infinity" in any case as numbers; a table cell must be finite.
 TEST(Csv, NonFiniteCellsAreRefusedNamingLineAndColumn) {
   TempDir dir;

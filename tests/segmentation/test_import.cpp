@@ -840,7 +840,7 @@ TEST(ImportErrors, LegacyVtkHoldingOtherCountsThanDeclaredIsRefused) {
   };
   const auto cut = [](const std::filesystem::path& from, const std::filesystem::path& to,
                       std::size_t n_bytes) {
-    const std::string bytes = read_text_file(from);
+    const std::string bytes = read_file_bytes(from);
     std::ofstream(to, std::ios::binary) << bytes.substr(0, n_bytes);
   };
   for (const bool binary : {false, true}) {
@@ -850,7 +850,7 @@ TEST(ImportErrors, LegacyVtkHoldingOtherCountsThanDeclaredIsRefused) {
       const auto whole = dir / (stem + ".vtk");
       with_vtk(whole, binary, version);
       EXPECT_EQ(import_surface(whole, ImportOptions{}).triangles.size(), 12u);
-      const std::string bytes = read_text_file(whole);
+      const std::string bytes = read_file_bytes(whole);
       const std::size_t cells = bytes.find("POLYGONS");
       // Cut a third of the way into the points, and a third of the way into the cells.
       const std::size_t points = bytes.find("POINTS");
@@ -881,7 +881,7 @@ TEST(ImportErrors, LegacyVtkHoldingOtherCountsThanDeclaredIsRefused) {
   by_hand(dir / "wrong_size.vtk", 8, "POLYGONS 12 50");
   expect_import_refused(dir / "wrong_size.vtk",
                         "the header declares 12 polygons in 50 values, the cells hold 48");
-  std::string nul = read_text_file(dir / "more_points.vtk");
+  std::string nul = read_file_bytes(dir / "more_points.vtk");
   nul.replace(nul.find("POINTS 508"), 10, "POINTS 8");
   nul.insert(nul.find("\n", nul.find("POINTS 8")) + 2, std::string(4, '\0'));
   std::ofstream(dir / "nul.vtk", std::ios::binary) << nul;

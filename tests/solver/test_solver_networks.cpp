@@ -325,5 +325,34 @@ TEST(ParameterFiles, AFileWithoutAPhysicalSectionIsSaidToUseDefaults) {
   fs::remove_all(folder);
 }
 
+// Issue 16: a parameter of 1e300 (a density, a p0, a tree's lrr) reached the solver and failed there,
+// naming the network: a NaN steady pressure, a junction's Newton, "too many distinct segment sizes".
+// Each physical parameter has bounds far beyond any vessel's, checked with the file and key named.
+TEST(ParameterFiles, ValuesNoVesselHasAreRefusedNamingTheKey) {
+  const fs::path folder = fs::temp_directory_path() / ("hepaflow_bounds_" + std::to_string(::getpid()));
+  fs::create_directories(folder);
+  const fs::path file = folder / "params.toml";
+  const auto refused_key = [&](const std::string& text) -> std::string {
+    write_text_atomically(file, text);
+    try {
+      read_parameters(file);
+    } catch (const Error& e) {
+      EXPECT_EQ(e.file(), file);
+      EXPECT_NE(e.problem().find("must lie within"), std::string::npos) << e.what();
+      return e.item();
+    }
+    return "accepted";
+  };
+  Progress::set_quiet(true);
+  EXPECT_EQ(refused_key("[blood]\ndensity_g_per_cm3 = 1e300\n"), "blood.density_g_per_cm3");
+  EXPECT_EQ(refused_key("[wall]\np0_mmHg = 1e300\n"), "wall.p0_mmHg");
+  EXPECT_EQ(refused_key("[flow]\nperiod_s = 1e9\n"), "flow.period_s");
+  EXPECT_EQ(refused_key("[outlet]\nlrr = 1e300\n"), "outlet.lrr");
+  EXPECT_EQ(refused_key("[outlet]\nks2_per_cm = 1e6\n"), "outlet.ks2_per_cm");
+  // svOneDSolver's published cases make a wall nearly rigid with k1 = 1e15: within the bounds.
+  EXPECT_EQ(refused_key("[wall]\nk1_g_per_cm_s2 = 1e15\n"), "accepted");
+  fs::remove_all(folder);
+}
+
 }  // namespace
 }  // namespace hepaflow::solver
