@@ -687,6 +687,7 @@ CenterlineResult compute_centerlines(const TriangleMesh& surface, const Centerli
   CenterlineResult result;
   auto start = std::chrono::steady_clock::now();
   const CappedSurface capped = capped_surface(surface, options, surface_file, result);
+  require_enclosed_volume(capped.mesh, surface_file);
   result.n_open_ends = capped.ends.size();
   const SurfaceQueries queries(capped.mesh, capped.n_wall_triangles);
   result.timings.surface_s = seconds_since(start);

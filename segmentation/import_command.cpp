@@ -75,13 +75,16 @@ ImportResult run_import(const std::vector<std::filesystem::path>& inputs, const 
                   std::to_string(result.report.n_self_intersections) +
                   " pairs of faces intersect), so stitched together they bound no single volume: unite them "
                   "with --union");
+      // One input is named itself; several are named by the output they were merged into.
+      const std::filesystem::path& named = inputs.size() == 1 ? inputs.front() : output;
       const std::vector<double> volumes = piece_volumes_mm3(mesh);
       double total = 0.0;
       for (double v : volumes) total += std::abs(v);
+      require_enclosed_volume(mesh, named);
       // Round-off and flat double-sided pieces enclose about nothing: only a clearly negative piece is
       // inside-out.
       for (double v : volumes) {
-        require(v > -1e-6 * total, output, "surface",
+        require(v > -1e-6 * total, named, "surface",
                 "a piece of the merged surface encloses a negative volume (" + std::to_string(v) +
                     " mm^3: inside-out); the parts overlap or cross, so no orientation fits them all: unite "
                     "them with --union");

@@ -100,4 +100,9 @@ double signed_volume_mm3(const TriangleMesh& mesh);
 // Total area, mm²: Σ_t |(b − a) × (c − a)| / 2.
 double surface_area_mm2(const TriangleMesh& mesh);
 
+// An Error naming `file` unless the closed `mesh` encloses a volume: a surface of area S encloses at
+// most S^1.5 / (6 sqrt(pi)), and one a million times flatter than that sphere (a lone triangle, a fin
+// of two coincident sheets, coplanar vertices) holds no lumen to find centerlines in.
+void require_enclosed_volume(const TriangleMesh& mesh, const std::filesystem::path& file);
+
 }  // namespace hepaflow

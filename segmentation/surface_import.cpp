@@ -25,6 +25,7 @@
 #include "pipeline/atomic_file.h"
 #include "pipeline/declared_counts.h"
 #include "pipeline/error.h"
+#include "pipeline/format.h"
 #include "pipeline/options.h"
 #include "pipeline/vtk_files.h"
 #include "segmentation/mesh_polydata.h"
@@ -355,6 +356,14 @@ double surface_area_mm2(const TriangleMesh& mesh) {
     area += 0.5 * std::sqrt(dot(n, n));
   }
   return area;
+}
+
+void require_enclosed_volume(const TriangleMesh& mesh, const std::filesystem::path& file) {
+  const double volume = std::abs(signed_volume_mm3(mesh));
+  const double area = surface_area_mm2(mesh);
+  require(volume > 1e-6 * std::pow(area, 1.5), file, "surface",
+          "encloses no volume (" + format_number(volume) + " mm^3 within " + format_number(area) +
+              " mm^2 of surface): it is flat or degenerate, no vessel lumen");
 }
 
 void write_stl(const std::filesystem::path& file, const TriangleMesh& mesh) {

@@ -239,6 +239,21 @@ TEST_F(CenterlinesTest, YBifurcationMarchingCubes) {
   expect_inside(result, sdf);
 }
 
+// Issue 16: a closed surface whose vertices lie in one plane was refused by CGAL's Delaunay ("the
+// surface vertices are coplanar"), naming no file. It is refused as flat, naming the surface.
+TEST_F(CenterlinesTest, AFlatClosedSurfaceIsRefusedNamingTheFile) {
+  TriangleMesh fin;
+  fin.vertices_mm = {{0, 0, 0}, {10, 0, 0}, {0, 10, 0}, {3, 3, 0}};
+  fin.triangles = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}};
+  try {
+    compute_centerlines(fin, CenterlineOptions{}, "fin.stl");
+    FAIL() << "a flat surface was taken";
+  } catch (const Error& error) {
+    EXPECT_EQ(error.file(), std::filesystem::path("fin.stl"));
+    EXPECT_NE(error.problem().find("encloses no volume"), std::string::npos) << error.what();
+  }
+}
+
 // Issue 14/16: an --inlet seed is snapped to the nearest end. Three radii off that end it is taken,
 // with a warning naming the distance; a metre away (another frame or case) it belongs to no end of the
 // surface and is refused, naming the file, the seed and the distance.

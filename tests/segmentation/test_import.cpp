@@ -729,6 +729,32 @@ void expect_import_refused(const std::filesystem::path& file, const std::string&
   }
 }
 
+// Issue 16: a surface that bounds no volume (here a closed tetrahedron whose four vertices lie in one
+// plane) was refused as "inside-out", naming the output file. It is refused as flat, naming the input.
+TEST(ImportErrors, ASurfaceBoundingNoVolumeIsRefusedNamingTheInput) {
+  TempDir dir;
+  {
+    const double v[4][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0.3, 0.3, 0}};
+    const int faces[4][3] = {{0, 2, 1}, {0, 1, 3}, {1, 2, 3}, {2, 0, 3}};
+    std::ofstream stl(dir / "one.stl");
+    stl << "solid fin\n";
+    for (const auto& f : faces) {
+      stl << "facet normal 0 0 1\nouter loop\n";
+      for (int k : f) stl << "vertex " << v[k][0] << " " << v[k][1] << " " << v[k][2] << "\n";
+      stl << "endloop\nendfacet\n";
+    }
+    stl << "endsolid fin\n";
+  }
+  try {
+    run_import({dir / "one.stl"}, dir / "out.stl", ImportOptions{}, false);
+    ADD_FAILURE() << "a single triangle was imported";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.file(), dir / "one.stl") << e.what();
+    EXPECT_NE(e.problem().find("encloses no volume"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "out.stl"));
+}
+
 TEST(ImportErrors, BadFilesNameTheFileAndTheProblem) {
   TempDir dir;
   expect_import_refused(dir / "missing.stl", "no such file");
