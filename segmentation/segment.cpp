@@ -11,6 +11,7 @@
 
 #include "pipeline/atomic_file.h"
 #include "pipeline/error.h"
+#include "pipeline/format.h"
 #include "pipeline/manifest.h"
 #include "pipeline/options.h"
 #include "pipeline/progress.h"
@@ -536,6 +537,16 @@ StructureReport segment_one(const StructureSpec& s, const Inputs& inputs, const 
     entry.n_open_ends = clipped.n_open_ends;
   } else {
     surface = extract_surface(mask, options.surface, item);
+    // The smoothing keeps a structure's volume, and a contour at half a voxel keeps about half of a
+    // one-voxel-thin vessel's; a surface holding under a tenth of its mask's volume is a speck that
+    // shrank to nothing (a single voxel gave 8 triangles around 1e-10 mm^3), no vessel.
+    constexpr double kLeastKeptVolume = 0.1;
+    const double mask_mm3 = static_cast<double>(count_voxels(mask)) * inputs.geometry.voxel_volume_mm3();
+    const double surface_mm3 = enclosed_volume_mm3(surface);
+    require(surface_mm3 >= kLeastKeptVolume * mask_mm3, input, item,
+            "its surface encloses " + format_number(surface_mm3) + " mm^3 of the mask's " +
+                format_number(mask_mm3) + " mm^3 (" + std::to_string(count_voxels(mask)) +
+                " voxels): too small or thin for a surface; a vessel needs a few voxels across");
   }
   write_mask(options.output / (s.name + ".mask.nii.gz"), mask);
   write_surface_stl(options.output / (s.name + ".stl"), surface);

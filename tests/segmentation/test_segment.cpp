@@ -214,6 +214,33 @@ TEST_F(SegmentTest, EmptySegmentationAndBadSeedsAreErrorsNamingTheStructure) {
   EXPECT_THROW(segment_structure(ct, inverted, MaskCleanup{}, "ct"), Error);
 }
 
+// Issue 16: a structure of one voxel gave a surface of 8 triangles around 1e-10 mm^3 and exit 0. A
+// surface holding under a tenth of its mask's volume is refused, naming the input and the structure.
+TEST_F(SegmentTest, AStructureTooSmallForASurfaceIsRefused) {
+  const std::filesystem::path folder = std::filesystem::temp_directory_path() / "hepaflow_segment_speck";
+  std::filesystem::remove_all(folder);
+  std::filesystem::create_directories(folder);
+  Volume ct;
+  ct.geometry.size = {12, 12, 12};
+  ct.voxels.assign(ct.geometry.n_voxels(), -100.0F);
+  ct.voxels[ct.geometry.linear_idx(6, 6, 6)] = 200.0F;
+  write_volume(folder / "speck.nrrd", ct);
+  SegmentOptions options;
+  options.input = {folder / "speck.nrrd"};
+  options.output = folder / "out";
+  options.qc = false;
+  options.structures = {parse_structure_argument("v=150:400", false)};
+  try {
+    run_segment(options);
+    ADD_FAILURE() << "a one-voxel structure was given a surface";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.file(), folder / "speck.nrrd");
+    EXPECT_EQ(e.item(), "structure v");
+    EXPECT_NE(e.problem().find("too small or thin for a surface"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(folder);
+}
+
 // Two spheres joined by a bridge one voxel thick: islanding from a seed in one keeps both; an opening of
 // one voxel (before islanding) cuts the bridge, so only the seeded sphere is left.
 TEST_F(SegmentTest, OpeningCutsAThinBridgeBeforeIslanding) {
