@@ -152,8 +152,8 @@ std::array<double, 3> qc_crossing_mm(const std::vector<QcOverlay>& overlays, con
   std::size_t smallest_count = 0;
   for (const QcOverlay& overlay : overlays) {
     const Mask& mask = *overlay.mask;
-    const auto count = static_cast<std::size_t>(std::count_if(mask.voxels.begin(), mask.voxels.end(),
-                                                              [](std::uint8_t v) { return v != 0; }));
+    const auto count = static_cast<std::size_t>(
+        std::count_if(mask.voxels.begin(), mask.voxels.end(), [](std::uint8_t v) { return v != 0; }));
     if (count > 0 && (smallest == nullptr || count < smallest_count)) {
       smallest = &mask;
       smallest_count = count;
