@@ -69,7 +69,7 @@ std::vector<std::filesystem::path> convert(const ConvertOptions& options) {
     solver::InflowWaveform(model.inflow->t_s, model.inflow->q_ml_per_s, period_s, inflow_source);
   }
   std::vector<std::string> notes = model.notes;
-  const std::vector<std::filesystem::path> written = to.write(model, options.output, notes);
+  std::vector<std::filesystem::path> written = to.write(model, options.output, notes);
   for (const std::string& note : notes) Progress::note("convert: note: " + note);
   for (const std::filesystem::path& file : written) Progress::note("convert: wrote " + file.string());
   return written;

@@ -42,6 +42,7 @@ std::vector<double> piece_volumes_mm3(const TriangleMesh& mesh) {
                           6.0;
   }
   std::vector<double> volumes;
+  volumes.reserve(volume.size());
   for (const auto& [root, v] : volume) volumes.push_back(v);
   return volumes;
 }

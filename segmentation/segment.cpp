@@ -137,7 +137,7 @@ ClipSpec read_clip(const toml::value& clip, const std::filesystem::path& file, c
   require(clip.is_table() && clip.as_table().count("tissue") > 0, file, clip_item,
           "must be a table { tissue = \"liver\", margin_mm = 10 }");
   for (const auto& [key, value] : clip.as_table()) {
-    require(key == "tissue" || key == "margin_mm", file, clip_item + "." + key,
+    require(key == "tissue" || key == "margin_mm", file, std::string(clip_item).append(".").append(key),
             "unknown key (known keys: margin_mm, tissue)");
   }
   ClipSpec spec;

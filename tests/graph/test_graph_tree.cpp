@@ -150,15 +150,23 @@ TEST(GraphTree, JunctionInsideABulbMovesToWithinOneRadiusOfTheBranchPoint) {
   EXPECT_NEAR(corrected.network.vessels[0].length, 40.0, 4.0);
 }
 
-TEST(GraphTree, ThreeDaughtersLeavingTogetherFormOneTrifurcation) {
+// A root along z with `n` daughters of one radius leaving its end together, evenly around it and
+// `tilt_degrees` off its axis.
+TrueTree root_with_daughters_leaving_together(int n, double root_radius, double daughter_radius,
+                                              double tilt_degrees) {
   TrueTree truth;
   const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
-  truth.add_root({0, 0, 0}, z, 40.0, 4.0, 4.0);
-  for (int k = 0; k < 3; ++k) {
-    const double around = 2.0 * std::numbers::pi * k / 3.0;
-    truth.add_vessel(0, tilt(z, Eigen::Vector3d(std::cos(around), std::sin(around), 0.0), 40.0), 30.0, 2.5,
-                     2.5);
+  truth.add_root({0, 0, 0}, z, 40.0, root_radius, root_radius);
+  for (int k = 0; k < n; ++k) {
+    const double around = 2.0 * std::numbers::pi * k / n;
+    truth.add_vessel(0, tilt(z, Eigen::Vector3d(std::cos(around), std::sin(around), 0.0), tilt_degrees), 30.0,
+                     daughter_radius, daughter_radius);
   }
+  return truth;
+}
+
+TEST(GraphTree, ThreeDaughtersLeavingTogetherFormOneTrifurcation) {
+  const TrueTree truth = root_with_daughters_leaving_together(3, 4.0, 2.5, 40.0);
   const GraphResult result = build(truth.vmtk_paths(PathStyle{}));
   const std::vector<int> match = testing::match_vessels(result.network, truth);
   expect_same_topology(result.network, truth, match);
@@ -169,14 +177,7 @@ TEST(GraphTree, ThreeDaughtersLeavingTogetherFormOneTrifurcation) {
 // spot: no junction gets more than junction_max_daughters (4), each daughter is still a vessel of its
 // own ending where its true vessel does, and the vessel between the junctions runs along the axis.
 TEST(GraphTree, SixDaughtersLeavingTogetherMakeJunctionsOfAtMostFour) {
-  TrueTree truth;
-  const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
-  truth.add_root({0, 0, 0}, z, 40.0, 5.0, 5.0);
-  for (int k = 0; k < 6; ++k) {
-    const double around = 2.0 * std::numbers::pi * k / 6.0;
-    truth.add_vessel(0, tilt(z, Eigen::Vector3d(std::cos(around), std::sin(around), 0.0), 50.0), 30.0, 1.5,
-                     1.5);
-  }
+  const TrueTree truth = root_with_daughters_leaving_together(6, 5.0, 1.5, 50.0);
   GraphOptions no_limit;
   no_limit.junctions.max_daughters = 0;
   const GraphResult unlimited = build(truth.vmtk_paths(PathStyle{}), no_limit);

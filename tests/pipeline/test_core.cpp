@@ -84,6 +84,17 @@ TEST(Csv, RoundTripAndErrorsNameTheLine) {
   EXPECT_THROW(read_csv(file), Error);
 }
 
+// The Error read_csv throws on `file`; a failed expectation (and an empty Error) if it reads it.
+Error csv_error_of(const std::filesystem::path& file) {
+  try {
+    read_csv(file);
+  } catch (const Error& e) {
+    return e;
+  }
+  ADD_FAILURE() << file << " was read";
+  return Error(file, "", "");
+}
+
 // Issue 16: a table that write_csv wrote and that lost rows at a line boundary (a copy cut short, half
 // a terminal file) read as a whole one. write_csv declares its rows; read_csv holds the file to them.
 TEST(Csv, ATableCutShortAtALineIsRefused) {
@@ -95,14 +106,11 @@ TEST(Csv, ATableCutShortAtALineIsRefused) {
   EXPECT_EQ(read_csv(file).rows.size(), 3U);
   text.erase(text.rfind("3,0.25\n"));  // the last row gone
   write_text_atomically(file, text);
-  try {
-    read_csv(file);
-    ADD_FAILURE() << "a table short of a row was read";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.item(), "rows");
-    EXPECT_NE(e.problem().find("declares 3 data rows"), std::string::npos) << e.what();
-    EXPECT_NE(e.problem().find("holds 2"), std::string::npos) << e.what();
-  }
+  const Error short_of_a_row = csv_error_of(file);
+  EXPECT_EQ(short_of_a_row.item(), "rows");
+  EXPECT_NE(short_of_a_row.problem().find("declares 3 data rows"), std::string::npos)
+      << short_of_a_row.what();
+  EXPECT_NE(short_of_a_row.problem().find("holds 2"), std::string::npos) << short_of_a_row.what();
   // Tables from elsewhere declare nothing and are read as they are.
   write_text_atomically(file, "vessel_id,q\n1,0.5\n");
   EXPECT_EQ(read_csv(file).rows.size(), 1U);
@@ -114,13 +122,9 @@ TEST(Csv, NulBytesAreRefusedNamingTheLine) {
   TempDir dir;
   const auto file = dir.path() / "inflow.csv";
   write_text_atomically(file, std::string("t_s,q_ml_per_s\n0,1\n0.19") + std::string(4, '\0') + "2,3\n");
-  try {
-    read_csv(file);
-    ADD_FAILURE() << "a NUL byte was read";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.item(), "line 3 (byte 24)");
-    EXPECT_NE(e.problem().find("NUL byte"), std::string::npos) << e.what();
-  }
+  const Error nul = csv_error_of(file);
+  EXPECT_EQ(nul.item(), "line 3 (byte 24)");
+  EXPECT_NE(nul.problem().find("NUL byte"), std::string::npos) << nul.what();
   EXPECT_EQ(read_file_bytes(file).size(), 31U);  // binary reads take them as they are
 }
 
