@@ -1,6 +1,7 @@
 #include "app/check_command.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -15,8 +16,10 @@
 #include "pipeline/error.h"
 #include "pipeline/format.h"
 #include "pipeline/options.h"
+#include "pipeline/progress.h"
 #include "solver/inflow.h"
 #include "solver/parameters.h"
+#include "solver/simulation.h"
 #include "solver/solve.h"
 
 namespace hepaflow {
@@ -50,13 +53,53 @@ struct CheckOptions {
   }
 };
 
-void check_network(const fs::path& file) {
+// What the files before the one being checked set: the period (for inflow files and waveform targets)
+// and the parameters (for the size of a network's run).
+struct CheckContext {
+  std::optional<double> period_s;
+  std::optional<solver::SolverParameters> params;
+  fs::path params_file;
+};
+
+// The size of the network's run (solver::plan_grid) under the parameters given before it, or under
+// hepaflow's defaults: beyond a limit it is an Error naming the parameter file, or with the defaults
+// a warning, since the parameters `solve` will be given are not known (a 10 000-vessel chain needs
+// gigabytes at the default grid).
+std::string run_size_note(const Network& network, const fs::path& file, const CheckContext& context) {
+  const solver::SolverParameters params = context.params.value_or(solver::SolverParameters{});
+  const std::string under =
+      context.params ? "under " + context.params_file.string() : std::string("under the default parameters");
+  auto too_large = [&](const std::string& item, const std::string& problem) {
+    if (context.params) throw Error(context.params_file, item, "for " + file.string() + ": " + problem);
+    Progress::note(file.string() + ": warning: " + under + ", `solve` would refuse it (" + item +
+                   "): " + problem + "; give the parameter file before the network to check with it");
+  };
+  try {
+    const solver::SimulationPlan plan = solver::plan_grid(network, params);
+    const double limit_mb = params.numerics.max_memory_mb;
+    if (!(plan.memory_bytes <= limit_mb * 1e6)) {
+      too_large("numerics.max_memory_mb",
+                "the run would hold about " + std::to_string(std::lround(plan.memory_bytes / 1e6)) +
+                    " MB, more than the limit " + std::to_string(std::lround(limit_mb)) + " MB");
+    }
+    return "; " + under + " a run has " + std::to_string(plan.n_points) + " grid points, at least " +
+           std::to_string(plan.n_steps_per_period) + " steps per period, about " +
+           std::to_string(std::lround(plan.memory_bytes / 1e6)) + " MB";
+  } catch (const Error& e) {
+    if (!e.file().empty()) throw;
+    too_large(e.item(), e.problem());
+    return "";
+  }
+}
+
+void check_network(const fs::path& file, const CheckContext& context) {
   const Network network = solver::read_solver_network(file);
   double total_length = 0.0;
   for (const Vessel& v : network.vessels) total_length += v.length;
-  std::printf("%s: valid network '%s': %zu vessels, %zu terminals, total length %.4g %s\n", file.c_str(),
+  const std::string size = run_size_note(network, file, context);
+  std::printf("%s: valid network '%s': %zu vessels, %zu terminals, total length %.4g %s%s\n", file.c_str(),
               network.name.c_str(), network.vessels.size(), network.terminal_ids().size(), total_length,
-              length_unit_name(network.length_unit));
+              length_unit_name(network.length_unit), size.c_str());
 }
 
 // A case is valid when `run` would start it: the file, every stage's options (planning reads them
@@ -68,7 +111,10 @@ void check_case(const fs::path& file) {
     for (const auto& [network, inputs] : scenario.networks) {
       solver::SolverParameters params = solver::read_parameters(inputs.params);
       if (inputs.period_s) params.flow.period_s = *inputs.period_s;
-      solver::read_inflow(inputs.inflow, params.flow.period_s);
+      solver::read_inflow(inputs.inflow, params.flow.period_s,
+                          inputs.period_s
+                              ? "period_s of the case file"
+                              : "flow.period_s of " + inputs.params.string() + ", or its default");
       if (!inputs.targets.empty()) inference::read_targets(inputs.targets, params.flow.period_s);
     }
   }
@@ -77,15 +123,15 @@ void check_case(const fs::path& file) {
               c.scenarios.size(), n_tasks, c.workspace.c_str());
 }
 
-// Returns the period, for the inflow files and targets that follow.
-double check_params(const fs::path& file) {
-  const solver::SolverParameters p = solver::read_parameters(file);
+// Returns the parameters, for the networks, inflow files and targets that follow.
+solver::SolverParameters check_params(const fs::path& file) {
+  solver::SolverParameters p = solver::read_parameters(file);
   std::printf(
       "%s: valid solver parameters: period %.4g s, %s wall, %s outlets, %zu vessel and %zu terminal "
       "overrides\n",
       file.c_str(), p.flow.period_s, options_detail::enum_name(p.wall.law).c_str(),
       options_detail::enum_name(p.outlet.kind).c_str(), p.vessel_walls.size(), p.terminal_outlets.size());
-  return p.flow.period_s;
+  return p;
 }
 
 void check_inflow(const fs::path& file, std::optional<double> period_s) {
@@ -146,22 +192,24 @@ FileKind kind_of(const fs::path& file) {
               "inflow .csv/.flow files; or give --kind)");
 }
 
-// Checks `file`; a parameter file sets `period_s` for the files after it, unless --period-s did.
-void check_file(const fs::path& file, const CheckOptions& options, std::optional<double>& period_s) {
+// Checks `file`; a parameter file sets the context's parameters, and its period unless --period-s did,
+// for the files after it.
+void check_file(const fs::path& file, const CheckOptions& options, CheckContext& context) {
   switch (options.kind == FileKind::kAuto ? kind_of(file) : options.kind) {
     case FileKind::kNetwork:
-      return check_network(file);
+      return check_network(file, context);
     case FileKind::kCase:
       return check_case(file);
     case FileKind::kParams: {
-      const double period = check_params(file);
-      if (!options.period_s) period_s = period;
+      context.params = check_params(file);
+      context.params_file = file;
+      if (!options.period_s) context.period_s = context.params->flow.period_s;
       return;
     }
     case FileKind::kInflow:
-      return check_inflow(file, period_s);
+      return check_inflow(file, context.period_s);
     case FileKind::kTargets:
-      return check_targets(file, period_s);
+      return check_targets(file, context.period_s);
     case FileKind::kAuto:
       break;
   }
@@ -178,8 +226,9 @@ void setup_check_command(CLI::App& app) {
       ->required();
   add_cli_options(app, *options);
   app.callback([options] {
-    std::optional<double> period_s = options->period_s;
-    for (const auto& file : options->files) check_file(file, *options, period_s);
+    CheckContext context;
+    context.period_s = options->period_s;
+    for (const auto& file : options->files) check_file(file, *options, context);
   });
 }
 

@@ -17,6 +17,7 @@
 #include "centerlines/trunk.h"
 #include "pipeline/csv.h"
 #include "pipeline/error.h"
+#include "pipeline/format.h"
 #include "pipeline/manifest.h"
 #include "pipeline/options.h"
 #include "pipeline/progress.h"
@@ -312,6 +313,20 @@ std::size_t widest_inlet(const std::vector<Candidate>& ends, const CappedSurface
   return capped.ends.empty() ? end_with_a_trunk(ends, graph, widest, doubts) : widest;
 }
 
+// The diagonal of the points' box, at least 10 mm: a point given for this surface (an --inlet seed, an
+// --outlets point) farther than that from all of it is in another frame or of another case.
+double extent_of(const std::vector<Point3>& points) {
+  constexpr double kMinExtentMm = 10.0;
+  Point3 lo = points.front(), hi = lo;
+  for (const Point3& p : points) {
+    for (std::size_t a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], p[a]);
+      hi[a] = std::max(hi[a], p[a]);
+    }
+  }
+  return std::max(distance_mm(lo, hi), kMinExtentMm);
+}
+
 // The end nearest the --inlet seed, with a warning when even that one is far from it. A seed farther
 // from every end than the ends' own extent (the diagonal of their box, at least 10 mm) belongs to no
 // end of this surface: another frame (RAS for LPS, cm for mm) or another case, refused.
@@ -321,15 +336,9 @@ std::size_t inlet_nearest_seed(const std::vector<Candidate>& ends, const Point3&
     return distance_mm(c.position_mm, seed) < distance_mm(best.position_mm, seed);
   });
   const double snapped_mm = distance_mm(ends[nearest].position_mm, seed);
-  Point3 lo = ends.front().position_mm, hi = lo;
-  for (const Candidate& c : ends) {
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], c.position_mm[a]);
-      hi[a] = std::max(hi[a], c.position_mm[a]);
-    }
-  }
-  constexpr double kMinExtentMm = 10.0;
-  const double extent_mm = std::max(distance_mm(lo, hi), kMinExtentMm);
+  std::vector<Point3> positions;
+  for (const Candidate& c : ends) positions.push_back(c.position_mm);
+  const double extent_mm = extent_of(positions);
   if (!(snapped_mm <= extent_mm)) {
     char text[256];
     std::snprintf(
@@ -357,13 +366,26 @@ std::size_t choose_inlet(const std::vector<Candidate>& ends, const CappedSurface
                             result);
 }
 
-// The --outlets points, each on the medial axis.
+// The --outlets points, each on the medial axis. A point farther from the axis than the axis's own
+// extent (the diagonal of its box, at least 10 mm) belongs to no branch of this surface: another frame
+// or another case, refused naming the outlets file (as an --inlet seed is).
 void add_outlets_from_file(EndChoice& choice, const std::filesystem::path& outlets_file,
                            const TriangleMesh& mesh, const VoronoiGraph& graph) {
   const std::vector<Point3> points = read_outlet_points(outlets_file);
+  const double extent_mm = extent_of(graph.positions_mm);
   for (std::size_t i = 0; i < points.size(); ++i) {
     End end;
     end.voronoi_idx = snap_to_axis(mesh, graph, points[i]);
+    const double snapped_mm =
+        distance_mm(points[i], graph.positions_mm[static_cast<std::size_t>(end.voronoi_idx)]);
+    if (!(snapped_mm <= extent_mm)) {
+      throw Error(
+          outlets_file, "outlet " + std::to_string(i) + " at " + point_text(points[i]),
+          "lies " + format_number(snapped_mm) +
+              " mm from the surface's medial axis, farther than the axis's own extent (" +
+              format_number(extent_mm) +
+              " mm): is it in another frame (RAS rather than LPS, cm rather than mm) or of another case?");
+    }
     choice.outlets.push_back(end);
     choice.names.push_back("outlet " + std::to_string(i) + " at " + point_text(points[i]));
   }

@@ -32,6 +32,14 @@ std::filesystem::path existing_path(const std::string& text, const CaseFile& c, 
   return path.lexically_normal();
 }
 
+// A path that must name a file (a parameter, inflow or targets file): a folder there fails only when
+// its task runs, naming the folder but not the case file that put it there.
+std::filesystem::path existing_file(const std::string& text, const CaseFile& c, const std::string& item) {
+  std::filesystem::path path = existing_path(text, c, item);
+  require(!std::filesystem::is_directory(path), c.file, item, "is a folder, not a file: " + path.string());
+  return path;
+}
+
 std::optional<double> optional_number(const toml::table& table, const std::string& key,
                                       const std::filesystem::path& file, const std::string& item) {
   const auto found = table.find(key);
@@ -218,13 +226,13 @@ CaseFile read_case_file(const std::filesystem::path& file) {
         require_known_keys(value.as_table(), {"params", "inflow", "period_s", "targets"}, file, key_item);
         ScenarioNetwork sn;
         sn.params =
-            existing_path(string_at(value.as_table(), "params", file, key_item), c, key_item + ".params");
+            existing_file(string_at(value.as_table(), "params", file, key_item), c, key_item + ".params");
         sn.inflow =
-            existing_path(string_at(value.as_table(), "inflow", file, key_item), c, key_item + ".inflow");
+            existing_file(string_at(value.as_table(), "inflow", file, key_item), c, key_item + ".inflow");
         sn.period_s = optional_number(value.as_table(), "period_s", file, key_item);
         if (value.as_table().count("targets") != 0) {
           sn.targets =
-              existing_path(string_at(value.as_table(), "targets", file, key_item), c, key_item + ".targets");
+              existing_file(string_at(value.as_table(), "targets", file, key_item), c, key_item + ".targets");
         }
         scenario.networks[key] = sn;
       }

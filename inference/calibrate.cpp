@@ -599,6 +599,7 @@ CalibrationResult calibrate(const CalibrateOptions& options) {
     items.push_back("target[" + std::to_string(targets.targets[i].entry) + "]");
   }
   check_against_network(network, targets.free, outputs, items, options.targets);
+  check_ranges_within_bounds(params, targets.free, options.targets);
   std::vector<ParameterKey> keys;
   for (const ParameterRange& range : targets.free) keys.push_back(range.key);
   SolverModel model(network, params, options.params, solver::read_inflow_samples(options.inflow),

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "pipeline/error.h"
+#include "pipeline/format.h"
 #include "pipeline/options.h"
 #include "pipeline/progress.h"
 
@@ -44,7 +45,8 @@ solver::SolverParameters SolverModel::parameters_at(const std::vector<double>& x
 }
 
 solver::InflowWaveform SolverModel::inflow_for(const solver::SolverParameters& params) const {
-  return solver::InflowWaveform(inflow_.t_s, inflow_.q_ml_per_s, params.flow.period_s, inflow_file_);
+  return solver::InflowWaveform(inflow_.t_s, inflow_.q_ml_per_s, params.flow.period_s, inflow_file_,
+                                "flow.period_s of " + params_file_.string() + ", or its default");
 }
 
 int SolverModel::planned_steps_at(const std::vector<double>& x) const {
@@ -199,6 +201,25 @@ OutputQuantity read_output_quantity(const toml::table& entry, const std::filesys
   output.location = options_detail::toml_to<Location>(entry.at("location"), file, item + ".location", {});
   output.quantity = options_detail::toml_to<Quantity>(entry.at("quantity"), file, item + ".quantity", {});
   return output;
+}
+
+void check_ranges_within_bounds(const solver::SolverParameters& base,
+                                const std::vector<ParameterRange>& ranges,
+                                const std::filesystem::path& file) {
+  for (const ParameterRange& range : ranges) {
+    for (const auto& [bound_name, bound] : {std::pair{"min", range.min}, std::pair{"max", range.max}}) {
+      solver::SolverParameters params = base;
+      set_parameter(params, range.key, bound);
+      try {
+        params.check("");
+      } catch (const Error& e) {
+        // Only the key's own bound: a constraint between keys (min_periods <= max_periods) may hold at
+        // the bound for the values the run will have, and is checked per sample.
+        if (e.item() != range.key.text) continue;
+        throw Error(file, range.key.text + " " + bound_name, format_number(bound) + ": " + e.problem());
+      }
+    }
+  }
 }
 
 void check_against_network(const Network& network, const std::vector<ParameterRange>& ranges,

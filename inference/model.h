@@ -150,6 +150,12 @@ std::vector<ParameterRange> read_parameter_ranges(const toml::table& table, cons
 OutputQuantity read_output_quantity(const toml::table& entry, const std::filesystem::path& file,
                                     const std::string& item);
 
+// Checks that each range's min and max are values the parameter file could hold for its key (the
+// physical bounds of solver/parameters.cpp, with the other parameters at `base`); an Error names
+// `file` and the range, not the parameter file a sample would otherwise be blamed on.
+void check_ranges_within_bounds(const solver::SolverParameters& base,
+                                const std::vector<ParameterRange>& ranges, const std::filesystem::path& file);
+
 // Checks that every per-vessel and per-terminal key and every output names a vessel of `network`
 // (a terminal for terminals.<id>).
 void check_against_network(const Network& network, const std::vector<ParameterRange>& ranges,

@@ -426,6 +426,7 @@ void sensitivity(const SensitivityOptions& options) {
     items.assign(outputs.size(), "default outputs");
   }
   check_against_network(network, ranges, outputs, items, options.ranges);
+  check_ranges_within_bounds(params, ranges, options.ranges);
   std::vector<ParameterKey> keys;
   std::vector<double> centre;
   for (const ParameterRange& range : ranges) {

@@ -16,6 +16,7 @@
 #include "pipeline/atomic_file.h"
 #include "pipeline/error.h"
 #include "pipeline/format.h"
+#include "pipeline/progress.h"
 #include "solver/outlets.h"
 #include "solver/parameter_writer.h"
 
@@ -490,6 +491,15 @@ Model read_openbf(const fs::path& yaml_file) {
                           (n_tapered_computed_h0 > 0 ? " (" + std::to_string(n_tapered_computed_h0) +
                                                            " tapered: openBF varies h0 along them)"
                                                      : std::string()));
+  }
+  const std::size_t n_terminals = network.terminal_ids().size();
+  if (n_default_outlets > 0 && static_cast<std::size_t>(n_default_outlets) < n_terminals) {
+    // Some terminals with outlet keys and some without is how a file cut at a vessel boundary (or a
+    // tree with its last branches deleted) looks: the vessels that lost their daughters end open.
+    Progress::note(yaml_file.string() + ": warning: " + std::to_string(n_default_outlets) + " of " +
+                   std::to_string(n_terminals) +
+                   " terminals have no outlet keys while the others do: was the file cut short, or branches "
+                   "left out? They get openBF's Rt = 0");
   }
   if (n_default_outlets > 0) {
     model.notes.push_back(

@@ -85,15 +85,16 @@ void write_territories(const std::filesystem::path& file, const TerritoryMap& ma
   write_csv(file, table, comments);
 }
 
+// The colour bar of `values`, with the ends the options set (`min_key`, `max_key`); one end set past
+// the data's other end is an Error naming the option.
 ColourScale scale_with(const std::vector<double>& values, const std::string& unit, std::optional<double> min,
-                       std::optional<double> max) {
+                       std::optional<double> max, const std::string& min_key, const std::string& max_key) {
   ColourScale scale = colour_scale_of(values, unit);
   if (min) scale.min = *min;
   if (max) scale.max = *max;
-  if (!(scale.max > scale.min)) {
-    throw Error("perfuse: colour bar range for " + unit + " is empty (min " + std::to_string(scale.min) +
-                ", max " + std::to_string(scale.max) + ")");
-  }
+  require_option(scale.max > scale.min, max ? max_key : min_key,
+                 "leaves the colour bar empty: it would run from " + format_number(scale.min) + " to " +
+                     format_number(scale.max) + " " + unit + " (the unset end is the data's)");
   return scale;
 }
 
@@ -287,9 +288,11 @@ void render_pictures(const std::filesystem::path& out, const std::vector<Point3>
   const auto spacing = grid_spacing_mm(tissue);
   const double spacing_mm =
       spacing ? *std::max_element(spacing->begin(), spacing->end()) : std::cbrt(voxel_volume_mm3);
-  const ColourScale flow_scale = scale_with(flow_ml_s, "mL/s", options.flow_min_ml_s, options.flow_max_ml_s);
+  const ColourScale flow_scale = scale_with(flow_ml_s, "mL/s", options.flow_min_ml_s, options.flow_max_ml_s,
+                                            "flow_min_ml_s", "flow_max_ml_s");
   const ColourScale pressure_scale =
-      scale_with(pressure_mmHg, "mmHg", options.pressure_min_mmHg, options.pressure_max_mmHg);
+      scale_with(pressure_mmHg, "mmHg", options.pressure_min_mmHg, options.pressure_max_mmHg,
+                 "pressure_min_mmHg", "pressure_max_mmHg");
   for (const View view : {View::kAnterior, View::kPosterior}) {
     const std::string view_name = view == View::kAnterior ? "anterior" : "posterior";
     const std::string view_title = view == View::kAnterior ? "Anterior" : "Posterior";

@@ -40,7 +40,8 @@ Eigen::Vector3d voxel_size(const PhantomOptions& options) {
 // end at up to twice the terminal radius: a tree with a few thick terminals, rather than no phantom.
 Network grow_with_retries(TreeSpec spec, const Anatomy& anatomy, const TubeIndex& others,
                           const Clearances& clearances, std::uint64_t seed, int min_vessels,
-                          const Eigen::Vector3d& inlet_offset_axis, double inlet_offset_mm) {
+                          const std::string& min_vessels_flag, const Eigen::Vector3d& inlet_offset_axis,
+                          double inlet_offset_mm) {
   constexpr int kAttempts = 40;
   constexpr int kRounds = 2;
   std::string failure;
@@ -70,12 +71,17 @@ Network grow_with_retries(TreeSpec spec, const Anatomy& anatomy, const TubeIndex
       progress.finish();
       return *tree;
     }
-    if (tree) failure = spec.name + ": only " + std::to_string(tree->vessels.size()) + " vessels";
+    if (tree) {
+      failure = spec.name + ": only " + std::to_string(tree->vessels.size()) + " vessels, fewer than " +
+                min_vessels_flag + " " + std::to_string(min_vessels);
+    }
   }
   throw Error("", spec.name,
               "no tree in " + std::to_string(kRounds * kAttempts) +
                   " attempts satisfies the constraints (last: " + failure +
-                  "); try another seed, a larger size or smaller voxels");
+                  "); try another seed, a larger --size, smaller voxels, a smaller --clearance-voxels or a "
+                  "smaller " +
+                  min_vessels_flag);
 }
 
 std::string format_point(const Eigen::Vector3d& p) {
@@ -138,9 +144,17 @@ void PhantomOptions::check() const {
                  "portal_terminal_radius", "must lie in [0.3 mm, {portal_inlet_radius})");
   require_option(artery_terminal_radius_mm >= 0.3 && artery_terminal_radius_mm < artery_inlet_radius_mm,
                  "artery_terminal_radius", "must lie in [0.3 mm, {artery_inlet_radius})");
-  require_option(clearance_voxels >= 0.0, "clearance_voxels", "must be non-negative");
-  require_option(min_portal_vessels >= 1, "min_portal_vessels", "must be at least 1");
-  require_option(min_artery_vessels >= 1, "min_artery_vessels", "must be at least 1");
+  // The trees interleave inside one liver: a gap of tens of voxels between them leaves neither room
+  // to branch, and no phantom grows more vessels than a few hundred (a tree ends at its terminal radius).
+  constexpr double kWidestClearanceVoxels = 20.0;
+  constexpr int kMostVessels = 10000;
+  require_option(clearance_voxels >= 0.0 && clearance_voxels <= kWidestClearanceVoxels, "clearance_voxels",
+                 "must lie in [0, " + format_number(kWidestClearanceVoxels) + "] voxels, got " +
+                     format_number(clearance_voxels));
+  require_option(min_portal_vessels >= 1 && min_portal_vessels <= kMostVessels, "min_portal_vessels",
+                 "must lie in [1, " + std::to_string(kMostVessels) + "]");
+  require_option(min_artery_vessels >= 1 && min_artery_vessels <= kMostVessels, "min_artery_vessels",
+                 "must lie in [1, " + std::to_string(kMostVessels) + "]");
   require(air_hu < fat_hu && fat_hu < soft_tissue_hu && soft_tissue_hu < liver_hu && liver_hu < portal_hu &&
               portal_hu <= artery_hu,
           "HU values must increase: air < fat < soft tissue < liver < portal vein <= hepatic artery");
@@ -180,7 +194,7 @@ PhantomTrees grow_phantom_trees(const PhantomOptions& options) {
   PhantomTrees trees;
   trees.portal_vein =
       grow_with_retries(portal, anatomy, TubeIndex(), clearances, derive_seed(options.seed, 1),
-                        options.min_portal_vessels, Eigen::Vector3d::UnitZ(), 0.0);
+                        options.min_portal_vessels, "--min-portal-vessels", Eigen::Vector3d::UnitZ(), 0.0);
 
   TreeSpec artery = portal;
   artery.name = "hepatic_artery";
@@ -197,9 +211,9 @@ PhantomTrees grow_phantom_trees(const PhantomOptions& options) {
   portal_index.add_network(trees.portal_vein);
   // The artery enters beside the portal vein, one gap plus both radii away from its axis.
   const double offset_mm = portal.inlet_radius_mm + artery.inlet_radius_mm + clearances.other_tree_mm + 3.0;
-  trees.hepatic_artery =
-      grow_with_retries(artery, anatomy, portal_index, clearances, derive_seed(options.seed, 2),
-                        options.min_artery_vessels, anatomy.hilum_direction(), offset_mm);
+  trees.hepatic_artery = grow_with_retries(artery, anatomy, portal_index, clearances,
+                                           derive_seed(options.seed, 2), options.min_artery_vessels,
+                                           "--min-artery-vessels", anatomy.hilum_direction(), offset_mm);
   return trees;
 }
 

@@ -506,8 +506,9 @@ def build_cases(hepaflow, base, cases_dir, verts, faces):
         ("NIfTI NaN voxels (float)", "nanvox.nii", nifti(shape, phantom_voxels(nan_fraction=0.05), datatype=16), "refuse"),
         ("NIfTI all voxels background (empty mask)", "blank.nii", nifti(shape, [-100] * len(vox)), "refuse"),
         ("NIfTI one voxel", "one.nii", nifti((1, 1, 1), [200]), "refuse"),
-        ("nii.gz that is not gzip", "notgz.nii.gz", nii, "refuse"),
-        ("nii.gz truncated gzip", "truncgz.nii.gz", gzip.compress(nii)[:3000], "refuse"),
+        # A plain NIfTI named .nii.gz is valid data under a misleading name (ITK reads it): no fault.
+        ("nii.gz that is not gzip", "notgz.nii.gz", nii, "warn"),
+        ("nii.gz truncated gzip", "truncgz.nii.gz", gzip.compress(nii)[: len(gzip.compress(nii)) // 2], "refuse"),
         ("MHA truncated data (5000 voxels)", "trunc.mha", mha(shape, raw[:10000]), "refuse"),
         ("MHA zero spacing", "sp0.mha", mha(shape, raw, {"ElementSpacing": "0 1 1"}), "refuse"),
         ("MHA NaN spacing", "spnan.mha", mha(shape, raw, {"ElementSpacing": "nan 1 1"}), "refuse"),
@@ -728,8 +729,10 @@ def build_cases(hepaflow, base, cases_dir, verts, faces):
         ("point of 2 values", net_variant(lambda d: d["vessels"][1]["points"].__setitem__(0, [1, 2])), "refuse"),
         ("points disagree with length (x1000)", net_variant(setv(1, "length", net["vessels"][1]["length"] * 1000)), "warn"),
         ("200000-deep nesting", '{"vessels": ' + "[" * 200000 + "]" * 200000 + "}", "refuse"),
-        ("10000-vessel chain", json.dumps(chain(10000)), "refuse"),
-        ("10000-outlet star", json.dumps(star(10000)), "refuse"),
+        # Valid trees: `check` states what their run would hold (2 and 5.7 GB at the default grid) and
+        # warns past numerics.max_memory_mb; `solve` refuses the chain's 3800 mmHg steady state.
+        ("10000-vessel chain", json.dumps(chain(10000)), "warn"),
+        ("10000-outlet star", json.dumps(star(10000)), "warn"),
         ("trailing garbage", text + "\n}}}", "refuse"),
         ("a top-level array", "[1, 2, 3]", "refuse"),
     ]
@@ -781,7 +784,7 @@ def build_cases(hepaflow, base, cases_dir, verts, faces):
         ("unknown key", params.replace("[blood]", "[blood]\ndensty = 1.0")),
         ("law unknown", params.replace('law = "olufsen"', 'law = "rubber"')),
         ("a string where a number goes", params.replace("cfl = 0.5", 'cfl = "half"')),
-        ("r_min_cm >= terminal radius", params.replace("r_min_cm = 0.01", "r_min_cm = 0.5")),
+        ("r_min_cm >= terminal radius", params.replace("r_min_cm = 0.01", "r_min_cm = 0.5")),  # warned (issue 16)
         ("unstable: cfl 1.5", params.replace("cfl = 0.5", "cfl = 1.5")),
         ("min_periods > max_periods", params.replace("max_periods = 40", "max_periods = 1\nmin_periods = 5")),
         ("terminal override for a missing vessel", params + "\n[terminals.9999]\nr_min_cm = 0.02\n"),
@@ -793,15 +796,18 @@ def build_cases(hepaflow, base, cases_dir, verts, faces):
         name = "par_" + re.sub(r"[^a-z0-9]+", "_", what.lower())[:30] + ".toml"
         p = bld.f(name, data)
         # An empty file is a stated warning (issue 16: a user could mean every default).
-        expect = "warn" if what.startswith("unstable") or what.startswith("empty") else "refuse"
+        # r_min at or above a terminal's radius is a single-segment tree, which a real network's few
+        # narrowest terminals may have: a stated warning, like the others here.
+        expect = "warn" if what.startswith(("unstable", "empty", "r_min")) else "refuse"
         bld.add("solve", "degenerate", what, ["solve", *solve_argv[:2], "--params", p, *solve_argv[4:], "--output", "o"],
                 expect, names=name)
         needs_network = "missing vessel" in what or "terminal radius" in what
         bld.add("check", "degenerate", what, ["check", "--kind", "params", p], "warn" if needs_network else expect,
                 names=name)
     for what, p in file_corruptions(bld, "parc.toml", params.encode()):
+        # Half a parameter file is a valid file with sections missing, each of which is warned about.
         bld.add("solve", "corrupt", f"{Path(p).name}: {what}", ["solve", *solve_argv[:2], "--params", p, *solve_argv[4:],
-                "--output", "o"], "refuse", names=Path(p).name)
+                "--output", "o"], "warn" if what == "truncated to half" else "refuse", names=Path(p).name)
 
     # ---- inflow CSV ----
     inflow = (base / "inflow.csv").read_text()
@@ -1009,9 +1015,10 @@ def build_cases(hepaflow, base, cases_dir, verts, faces):
                 continue  # not read by convert
             text_b = f.read_bytes()
             variants = file_corruptions(bld, f"{tool}_{f.name}", text_b)
-            # numbers: the first number of the file's body made NaN and 1e300
+            # numbers: the first number of the file's body (not of a '#' comment line) made NaN and 1e300
             for token, label in ((b"nan", "a NaN number"), (b"1e300", "a number 1e300"), (b"-1", "a number -1")):
-                m = re.search(rb"(?<![\w.])\d+\.\d+(?:[eE][-+]?\d+)?", text_b)
+                m = next((m for m in re.finditer(rb"(?<![\w.])\d+\.\d+(?:[eE][-+]?\d+)?", text_b)
+                          if not text_b[text_b.rfind(b"\n", 0, m.start()) + 1 :].lstrip().startswith(b"#")), None)
                 if m:
                     variants.append((label, bld.f(f"{tool}_{label.split()[-1]}_{f.name}",
                                                   text_b[: m.start()] + token + text_b[m.end() :])))
@@ -1022,7 +1029,10 @@ def build_cases(hepaflow, base, cases_dir, verts, faces):
                 given = d if tool == "olufsen" else d / Path(CONVERT_INPUT[tool]).name
                 bld.add("convert", "corrupt" if "number" not in what else "number", f"{tool} {f.name}: {what}",
                         ["convert", "--from", tool, "--to", "hepaflow", "--input", str(given), "--output", "o"],
-                        "refuse" if "-1" not in what else "warn", names=f.name)
+                        # openBF half a file: the vessels before the cut, a valid tree whose open ends
+                        # are warned about (format_openbf.cpp).
+                        "warn" if "-1" in what or (tool == "openbf" and what == "truncated to half") else "refuse",
+                        names=f.name)
     for what, extra in [("unknown --from", ["--from", "bogus", "--to", "hepaflow", "--input", B("hf")]),
                         ("unknown --to", ["--from", "hepaflow", "--to", "bogus", "--input", B("hf")]),
                         ("input missing", ["--from", "olufsen", "--to", "hepaflow", "--input", "nowhere"]),

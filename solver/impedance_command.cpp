@@ -17,6 +17,10 @@ namespace {
 
 // Frequencies per progress step: each costs one memoised tree evaluation.
 constexpr std::size_t kChunk = 64;
+// The widest root a tree is built on, cm: the widest vessel of the body, the aortic root, is about
+// 1.5 cm in radius, so a root of metres is another unit (mm, µm) or a corrupt number, whose tree
+// would otherwise be refused for its size without naming the option.
+constexpr double kWidestRootRadiusCm = 5.0;
 
 std::vector<std::string> describe(const StructuredTreeParameters& p, const StructuredTreeSize& size) {
   char line[512];
@@ -88,6 +92,10 @@ void write_impulse_response(const std::filesystem::path& file, const StructuredT
 }  // namespace
 
 void ImpedanceOptions::check() const {
+  require_option(!(tree.root_radius_cm > kWidestRootRadiusCm), "root_radius_cm",
+                 "must be at most " + format_number(kWidestRootRadiusCm) +
+                     " cm (the aortic root is about 1.5 cm), got " + format_number(tree.root_radius_cm) +
+                     " cm: another unit?");
   tree.check();
   require_option(harmonics >= 0, "harmonics", "must be >= 0, got " + std::to_string(harmonics));
   require_option(samples >= 2, "samples", "must be >= 2, got " + std::to_string(samples));

@@ -23,7 +23,7 @@ constexpr double kMaxFlowMlPerS = 1e5;
 }  // namespace
 
 InflowWaveform::InflowWaveform(std::vector<double> t_s, std::vector<double> q_ml_per_s, double period_s,
-                               const std::filesystem::path& file)
+                               const std::filesystem::path& file, const std::string& period_source)
     : t_s_(std::move(t_s)), q_(std::move(q_ml_per_s)), period_s_(period_s) {
   require(t_s_.size() == q_.size(), file, "t_s", "needs as many flow values as times");
   // One row is no waveform: a constant inflow is written as two rows (t = 0 and t = T).
@@ -48,7 +48,8 @@ InflowWaveform::InflowWaveform(std::vector<double> t_s, std::vector<double> q_ml
           "the flow is zero at every sample: there is no flow to simulate");
   require(t_s_.back() <= period_s_ + slack_s, file, "t_s",
           "the last sample (" + std::to_string(t_s_.back()) +
-              " s) lies beyond the period T = " + std::to_string(period_s_) + " s of the parameter file");
+              " s) lies beyond the period T = " + std::to_string(period_s_) + " s " +
+              (period_source.empty() ? std::string("of the parameter file") : "(" + period_source + ")"));
   const double last_sample_s = t_s_.back();
   // The waveform wraps linearly from the last sample to the first: over a long gap that is seldom what
   // was measured (a file for a slower heart, say), so it is said.
@@ -143,9 +144,10 @@ InflowSamples read_inflow_samples(const std::filesystem::path& file) {
   return {table.column_values("t_s", file), table.column_values("q_ml_per_s", file)};
 }
 
-InflowWaveform read_inflow(const std::filesystem::path& file, double period_s) {
+InflowWaveform read_inflow(const std::filesystem::path& file, double period_s,
+                           const std::string& period_source) {
   InflowSamples samples = read_inflow_samples(file);
-  return InflowWaveform(std::move(samples.t_s), std::move(samples.q_ml_per_s), period_s, file);
+  return InflowWaveform(std::move(samples.t_s), std::move(samples.q_ml_per_s), period_s, file, period_source);
 }
 
 }  // namespace hepaflow::solver

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 #include <vector>
 
 namespace hepaflow::solver {
@@ -11,9 +12,10 @@ class InflowWaveform {
  public:
   // Samples t_s (strictly increasing, starting at 0, the last at most T) and q in mL/s (= cm^3/s).
   // If the last sample is at T it repeats the first; otherwise the waveform wraps from the last sample
-  // to the first one of the next period. `file` names the source in errors.
+  // to the first one of the next period. `file` names the source in errors, `period_source` where T
+  // comes from (a sample beyond T is often a period that was never set: the fault is there).
   InflowWaveform(std::vector<double> t_s, std::vector<double> q_ml_per_s, double period_s,
-                 const std::filesystem::path& file = {});
+                 const std::filesystem::path& file = {}, const std::string& period_source = "");
 
   // A constant flow (for steady problems).
   static InflowWaveform constant(double q_ml_per_s, double period_s);
@@ -40,7 +42,8 @@ struct InflowSamples {
 
 // Reads a CSV with columns t_s and q_ml_per_s (comment lines '#' allowed), or a headerless file of
 // whitespace-separated `time flow` rows in s and mL/s (SimVascular's inflow.flow).
-InflowWaveform read_inflow(const std::filesystem::path& file, double period_s);
+InflowWaveform read_inflow(const std::filesystem::path& file, double period_s,
+                           const std::string& period_source = "");
 // The same file's rows (errors name the file and the line).
 InflowSamples read_inflow_samples(const std::filesystem::path& file);
 

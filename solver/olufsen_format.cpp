@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -137,6 +138,15 @@ std::map<int, double> read_olufsen_r_min(const std::filesystem::path& r_min_file
         order.push_back(line);
       }
     }
+    // The file lists every terminal once (the order rmin.txt follows): one cut short or edited lists
+    // fewer, which a two-column rmin.txt would otherwise never show.
+    std::set<int> listed(order.begin(), order.end());
+    std::size_t n_terminals = 0;
+    for (int line = 0; line < static_cast<int>(n); ++line) n_terminals += is_terminal_line(line) ? 1 : 0;
+    require(listed.size() == order.size(), terminals_file, "", "lists a terminal twice");
+    require(order.size() == n_terminals, terminals_file, "",
+            "lists " + std::to_string(order.size()) + " terminals, but the network has " +
+                std::to_string(n_terminals) + " (cut short, or of another network?)");
   } else {
     for (int line = 0; line < static_cast<int>(n); ++line) {
       if (is_terminal_line(line)) order.push_back(line);

@@ -1031,6 +1031,21 @@ SimulationPlan plan_simulation(const Network& network_in, const SolverParameters
   return plan;
 }
 
+SimulationPlan plan_grid(const Network& network_in, const SolverParameters& params,
+                         const SimulationOptions& options) {
+  const Network network = convert_length_unit(network_in, LengthUnit::kCentimetre);
+  check_grid_size(network, params);
+  const std::vector<VesselModel> vessels = build_vessels(network, params);
+  SimulationPlan plan;
+  count_grid(network, vessels, plan);
+  choose_time_step(cfl_steps_per_period(vessels, params, std::numeric_limits<double>::infinity()), options,
+                   params.flow.period_s, plan);
+  const int n_samples = plan.n_steps_per_period / plan.sample_stride;
+  plan.memory_bytes =
+      estimate_memory_bytes(network, params, options, plan.n_points, plan.n_steps_per_period, n_samples);
+  return plan;
+}
+
 namespace {
 
 // The steps per period for the run after `violation`: Δt small enough for the speed met, with a

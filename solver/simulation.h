@@ -138,6 +138,14 @@ struct SimulationPlan {
 SimulationPlan plan_simulation(const Network& network, const SolverParameters& params,
                                const InflowWaveform& inflow, const SimulationOptions& options = {});
 
+// The part of the plan known before any inflow: the grid, Δt as the CFL condition sets it at the
+// reference state (a flowing inflow only shortens it: more steps), and the memory estimate with that
+// Δt; no steady state, no warnings. An Error (naming no file) for a grid beyond
+// numerics.max_grid_points or more steps per period than any machine runs; the memory limit is the
+// caller's to judge. For `check`, which has a network and perhaps parameters but no inflow.
+SimulationPlan plan_grid(const Network& network, const SolverParameters& params,
+                         const SimulationOptions& options = {});
+
 struct SimulationResult {
   SimulationPlan plan;
   double dt_s = 0.0;

@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 
 #include "pipeline/atomic_file.h"
 #include "pipeline/error.h"
+#include "pipeline/format.h"
 #include "pipeline/manifest.h"
 #include "pipeline/options.h"
 #include "pipeline/progress.h"
@@ -26,11 +28,55 @@ void SolveOptions::check() const {
   require_option(pvd_frames >= 0 && pvd_frames <= 10000, "pvd_frames", "must be in 0..10000");
 }
 
+namespace {
+
+// A vessel's declared length against the length its centerline points trace. Lengths from `graph` lie
+// within the points' length plus 2 radii and above it minus 4 radii (junction trimming) on every
+// vessel of the phantom's, the real MSD and atlas networks and the benchmarks; a length half as long
+// again as its points, or under two thirds of them beyond the trimming, is another unit or a
+// hand edit. Said, not refused: the solver uses the length, and a user may mean it.
+constexpr double kMostLengthOverPoints = 1.5;
+
+void warn_lengths_unlike_points(const Network& network, const std::filesystem::path& file) {
+  int n_unlike = 0;
+  std::string first;
+  for (const Vessel& v : network.vessels) {
+    if (v.points.size() < 2) continue;
+    double traced = 0.0;
+    for (std::size_t i = 1; i < v.points.size(); ++i) {
+      double squared = 0.0;
+      for (int k = 0; k < 3; ++k) {
+        const double d = v.points[i].position[static_cast<std::size_t>(k)] -
+                         v.points[i - 1].position[static_cast<std::size_t>(k)];
+        squared += d * d;
+      }
+      traced += std::sqrt(squared);
+    }
+    const double r = std::max(v.radius_in, v.radius_out);
+    if (v.length <= kMostLengthOverPoints * traced + 2.0 * r &&
+        v.length >= traced / kMostLengthOverPoints - 4.0 * r)
+      continue;
+    if (n_unlike++ == 0) {
+      first = "vessel " + std::to_string(v.id) + " is " + format_number(v.length) + " " +
+              length_unit_name(network.length_unit) + " long but its points trace " + format_number(traced) +
+              " " + length_unit_name(network.length_unit);
+    }
+  }
+  if (n_unlike == 0) return;
+  Progress::note(file.string() + ": warning: " + first +
+                 (n_unlike > 1 ? " (and " + std::to_string(n_unlike - 1) + " more vessels)" : std::string()) +
+                 "; the solver uses the length (another unit, or a hand edit?)");
+}
+
+}  // namespace
+
 Network read_solver_network(const std::filesystem::path& path) {
   if (std::filesystem::is_directory(path)) {
     return read_olufsen_network(path / "connectivity.txt", path / "dimensions.txt");
   }
-  return read_network(path);
+  Network network = read_network(path);
+  warn_lengths_unlike_points(network, path);
+  return network;
 }
 
 namespace {
@@ -145,7 +191,10 @@ SimulationResult solve(const SolveOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const Network network = read_solver_network(options.network);
   const SolverParameters params = read_solve_parameters(options);
-  const InflowWaveform inflow = read_inflow(options.inflow, params.flow.period_s);
+  const InflowWaveform inflow =
+      read_inflow(options.inflow, params.flow.period_s,
+                  options.period_s ? std::string("--period-s")
+                                   : "flow.period_s of " + options.params.string() + ", or its default");
   check_overrides_match(params, network, options.params);
   SimulationOptions sim;
   sim.naive_convolution = options.naive_convolution;

@@ -283,6 +283,22 @@ TEST_F(CenterlinesTest, AnInletSeedFarFromEveryEndIsAWarningOrARefusal) {
     EXPECT_NE(error.item().find("--inlet"), std::string::npos) << error.what();
     EXPECT_NE(error.problem().find("another frame"), std::string::npos) << error.what();
   }
+
+  // So is an --outlets point a metre away; the fault is the outlets file's, not the surface's (which
+  // the message named before, saying the outlet "cannot be reached from the inlet").
+  options.inlet.clear();
+  options.outlets =
+      std::filesystem::temp_directory_path() / ("far_outlets_" + std::to_string(::getpid()) + ".csv");
+  write_text_atomically(options.outlets, "x_mm,y_mm,z_mm\n-7,0,27\n1e6,0,0\n");
+  try {
+    compute_centerlines(mesh, options, "y.stl");
+    FAIL() << "an outlet a kilometre away was taken";
+  } catch (const Error& error) {
+    EXPECT_EQ(error.file(), options.outlets);
+    EXPECT_NE(error.item().find("outlet 1"), std::string::npos) << error.what();
+    EXPECT_NE(error.problem().find("another frame"), std::string::npos) << error.what();
+  }
+  std::filesystem::remove(options.outlets);
 }
 
 // Two legs of a hairpin 0.6 mm apart (radius 2 mm, axes 4.6 mm apart): the Delaunay tetrahedra span

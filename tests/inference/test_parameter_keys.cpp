@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <tuple>
 
+#include "inference/model.h"
 #include "inference/parameter_keys.h"
 #include "pipeline/error.h"
 #include "pipeline/options.h"
@@ -87,6 +89,35 @@ TEST(ParameterKeys, UnknownOrNonNumericKeysNameTheFileAndTheKey) {
   }
   // An unset optional has no value to read.
   EXPECT_THROW(get_parameter(solver::SolverParameters{}, key("outlet.p_ref_mmHg"), kTargets, "x"), Error);
+}
+
+// Issue 16: a range up to 1e300 was read, and its samples failed each on its own, naming the parameter
+// file's key ("params.toml: outlet.lrr: must lie within [0, 1e+04]"). A bound no parameter file could
+// hold is refused where it was written; a constraint between keys is left to the samples.
+TEST(ParameterRanges, BoundsBeyondThoseOfTheParameterAreRefusedNamingTheRangesFile) {
+  const std::filesystem::path ranges_file = "ranges.toml";
+  const auto range_of = [](const std::string& text, double min, double max) {
+    ParameterRange range;
+    range.key = key(text);
+    range.min = min;
+    range.max = max;
+    return range;
+  };
+  const solver::SolverParameters base;
+  EXPECT_NO_THROW(check_ranges_within_bounds(base, {range_of("outlet.lrr", 20, 80)}, ranges_file));
+  EXPECT_NO_THROW(check_ranges_within_bounds(base, {range_of("numerics.min_periods", 1, 100)}, ranges_file));
+  for (const auto& [text, min, max, item] :
+       {std::tuple{"outlet.lrr", 20.0, 1e300, "outlet.lrr max"},
+        std::tuple{"terminals.3.r_min_cm", -1.0, 0.01, "terminals.3.r_min_cm min"},
+        std::tuple{"blood.density_g_per_cm3", 1.0, 50.0, "blood.density_g_per_cm3 max"}}) {
+    try {
+      check_ranges_within_bounds(base, {range_of(text, min, max)}, ranges_file);
+      ADD_FAILURE() << text << " [" << min << ", " << max << "] was accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.file(), ranges_file) << e.what();
+      EXPECT_EQ(e.item(), item) << e.what();
+    }
+  }
 }
 
 // Every field of every section, compared through the JSON form of the options (pipeline/options.h).

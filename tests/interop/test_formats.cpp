@@ -324,6 +324,15 @@ TEST_F(Interop, BadOlufsenFilesNameFileAndLine) {
   }
   write_text_atomically(dir / "rmin.txt", "0.08\n0.0005\n0.08\n0.05\n0.001\n0.002\n");
   expect_error_at([&] { find_format("olufsen").read(dir); }, dir / "rmin.txt", "line 6", "more r_min values");
+  // terminals.txt cut short (issue 16): with rmin.txt's "id r_min" rows the list orders nothing, and
+  // its missing terminals were never noticed.
+  write_text_atomically(dir / "rmin.txt", "2 0.08\n4 0.0005\n6 0.08\n7 0.05\n8 0.001\n");
+  write_text_atomically(dir / "terminals.txt", "2\n4\n6\n");
+  expect_error_at([&] { find_format("olufsen").read(dir); }, dir / "terminals.txt", "",
+                  "lists 3 terminals, but the network has 5");
+  write_text_atomically(dir / "terminals.txt", "2\n4\n6\n7\n7\n");
+  expect_error_at([&] { find_format("olufsen").read(dir); }, dir / "terminals.txt", "",
+                  "lists a terminal twice");
   write_text_atomically(dir / "rmin.txt", "0.08\n0.0005\n");
   write_text_atomically(dir / "terminals.txt", "2\n3\n");
   expect_error_at([&] { find_format("olufsen").read(dir); }, dir / "terminals.txt", "line 2",

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "interop/format_openbf.h"
+#include "pipeline/atomic_file.h"
 #include "pipeline/error.h"
 #include "pipeline/progress.h"
 #include "solver/model.h"
@@ -298,6 +299,37 @@ TEST_F(OpenBF, BadFilesAreErrorsNamingTheFileAndItem) {
                      "pressure_inlet")
                 .find("vessel a.inlet"),
             std::string::npos);
+}
+
+// Issue 16: a file cut at a vessel boundary is a valid tree of the vessels before the cut, whose
+// parent of the lost vessels ends open (openBF's Rt = 0). Some terminals with outlet keys and some
+// without is said, as a warning naming the file; a file where no terminal has them is not.
+TEST_F(OpenBF, TerminalsWithoutOutletKeysBesideOthersWithThemAreWarned) {
+  const std::string text = read_text_file(kBifurcation);
+  const fs::path dir = temp_dir("cut");
+  write(dir / "cut.yaml", text.substr(0, text.find("  - label: d2")));
+  fs::copy_file("tests/interop/data/openbf_bifurcation_inlet.dat", dir / "openbf_bifurcation_inlet.dat");
+  const auto said_reading = [](const fs::path& file) {
+    Progress::set_quiet(false);
+    ::testing::internal::CaptureStderr();
+    read_openbf(file);
+    Progress::set_quiet(true);
+    return ::testing::internal::GetCapturedStderr();
+  };
+  // d1 keeps its windkessel; P lost d2 but not d1, so every terminal still has keys: nothing to say.
+  EXPECT_EQ(said_reading(dir / "cut.yaml"), "");
+  write(dir / "cut.yaml",
+        text.substr(0, text.find("  - label: d1")) + text.substr(text.find("  - label: d2")));
+  EXPECT_EQ(said_reading(dir / "cut.yaml"), "");
+  // A third daughter without keys beside two with them: the file lost them, or never had them.
+  write(dir / "cut.yaml", text +
+                              "\n  - label: d3\n    sn: 2\n    tn: 5\n    L: 8.5e-2\n    R0: 0.3e-2\n"
+                              "    E: 700.0e3\n    h0: 0.8e-3\n");
+  const std::string said = said_reading(dir / "cut.yaml");
+  EXPECT_NE(said.find((dir / "cut.yaml").string() + ": warning: 1 of 3 terminals have no outlet keys"),
+            std::string::npos)
+      << said;
+  fs::remove_all(dir);
 }
 
 // Issue 16 (found by scripts/bad_input_sweep.sh): the folder of an openBF case given for its YAML file

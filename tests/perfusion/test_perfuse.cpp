@@ -224,6 +224,19 @@ TEST(Perfuse, ClearErrorsForMissingOrMismatchedInputs) {
   const std::string flow_error = test::error_of([&] { run_perfuse(no_flow, from_flows); });
   EXPECT_NE(flow_error.find("still.csv"), std::string::npos) << flow_error;
   EXPECT_NE(flow_error.find("add up to 0 mL/s"), std::string::npos) << flow_error;
+
+  // One colour-bar end set past the data's other end left the bar empty, and the error named neither
+  // the option nor a readable number ("perfuse: colour bar range for mmHg is empty (min 1000…000"):
+  // it names the option that was set (issue 16).
+  PerfuseOptions empty_bar = c.options;
+  empty_bar.pressure_max_mmHg = -1.0;
+  try {
+    run_perfuse(c.inputs, empty_bar);
+    ADD_FAILURE() << "an empty colour bar was drawn";
+  } catch (const OptionError& e) {
+    EXPECT_EQ(e.key(), "pressure_max_mmHg");
+    EXPECT_NE(e.problem().find("to -1 mmHg"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Kl, ComparesPerfuseFoldersAsInThePapersTable) {

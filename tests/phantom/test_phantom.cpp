@@ -570,6 +570,14 @@ TEST(Phantom, RejectsBadOptions) {
   options = PhantomOptions();
   options.portal_terminal_radius_mm = 7.0;
   EXPECT_EQ(as_flags(options), "--portal-terminal-radius: must lie in [0.3 mm, --portal-inlet-radius)");
+  // Issue 16: a gap of 1e300 voxels and a billion vessels were tried 80 times and refused naming neither
+  // option ("no tree in 80 attempts satisfies the constraints").
+  options = PhantomOptions();
+  options.clearance_voxels = 1e300;
+  EXPECT_EQ(as_flags(options), "--clearance-voxels: must lie in [0, 20] voxels, got 1e+300");
+  options = PhantomOptions();
+  options.min_portal_vessels = 1'000'000'000;
+  EXPECT_EQ(as_flags(options), "--min-portal-vessels: must lie in [1, 10000]");
   // The order of the intensities is about several options at once: a plain Error.
   options = PhantomOptions();
   options.liver_hu = 300.0;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "app/commands.h"
+#include "graph/network.h"
 #include "pipeline/atomic_file.h"
 #include "pipeline/command.h"
 #include "pipeline/progress.h"
@@ -144,6 +145,80 @@ TEST_F(CheckCommand, SymlinkLoopIsAnInputError) {
   const std::string text = testing::internal::GetCapturedStderr();
   EXPECT_NE(text.find(loop.string()), std::string::npos) << text;
   EXPECT_EQ(text.find("internal error"), std::string::npos) << text;
+}
+
+// A root of 10 mm and radius 5 mm with `n` daughters of 5 mm and radius 0.5 mm: a star of outlets.
+Network star_network(int n) {
+  Network network;
+  network.name = "star";
+  Vessel root;
+  root.length = 10.0;
+  root.radius_in = root.radius_out = 5.0;
+  root.points = {{{0.0, 0.0, 0.0}, 5.0}, {{0.0, 0.0, 10.0}, 5.0}};
+  for (int i = 1; i <= n; ++i) root.children.push_back(i);
+  network.vessels.push_back(root);
+  for (int i = 1; i <= n; ++i) {
+    Vessel v;
+    v.id = i;
+    v.parent = 0;
+    v.length = 5.0;
+    v.radius_in = v.radius_out = 0.5;
+    v.points = {{{0.0, 0.0, 10.0}, 0.5}, {{0.0, 3.0, 14.0}, 0.5}};
+    network.vessels.push_back(v);
+  }
+  return network;
+}
+
+// Issue 16, unbounded work: a valid network that no run could hold (20 000 outlets: their structured
+// trees' impulse responses and convolutions alone are ~11 GB at the default grid) is said by check,
+// which cannot know the parameters solve will get; with a parameter file before it, check refuses it
+// as solve would, naming the parameter file and the limit. A network that fits says what its run holds.
+TEST_F(CheckCommand, ANetworkTooLargeToSolveIsSaidOrRefused) {
+  const fs::path star = dir_ / "star.network.json";
+  write_network(star, star_network(20000));
+  Progress::set_quiet(false);
+  testing::internal::CaptureStderr();
+  testing::internal::CaptureStdout();
+  EXPECT_EQ(run_hepaflow({"check", star.string()}), 0);
+  const std::string summary = testing::internal::GetCapturedStdout();
+  const std::string warning = testing::internal::GetCapturedStderr();
+  Progress::set_quiet(true);
+  EXPECT_NE(warning.find(star.string() + ": warning: under the default parameters, `solve` would refuse it "
+                                         "(numerics.max_memory_mb)"),
+            std::string::npos)
+      << warning;
+  EXPECT_NE(summary.find("valid network 'star': 20001 vessels, 20000 terminals"), std::string::npos)
+      << summary;
+
+  const fs::path small = write("small.toml", "[numerics]\nmax_memory_mb = 100\n");
+  const std::string error = stderr_of({"check", small.string(), star.string()});
+  EXPECT_NE(error.find(small.string() + ": numerics.max_memory_mb: for " + star.string() +
+                       ": the run would hold about "),
+            std::string::npos)
+      << error;
+  EXPECT_NE(error.find("more than the limit 100 MB"), std::string::npos) << error;
+
+  const fs::path small_star = dir_ / "small_star.network.json";
+  write_network(small_star, star_network(3));
+  testing::internal::CaptureStdout();
+  EXPECT_EQ(run_hepaflow({"check", small_star.string()}), 0);
+  const std::string fits = testing::internal::GetCapturedStdout();
+  EXPECT_NE(fits.find("under the default parameters a run has "), std::string::npos) << fits;
+}
+
+// Issue 16, messages: a path a case file gives for a parameter, inflow or targets file that is a
+// folder is the case file's fault, named there, not in the task that later fails to read it.
+TEST_F(CheckCommand, ACaseFileGivingAFolderForAParameterFileIsNamed) {
+  write_network(dir_ / "net.network.json", star_network(2));
+  write("inflow.csv", "t_s,q_ml_per_s\n0,1\n0.615,1\n");
+  fs::create_directories(dir_ / "params_folder");
+  const fs::path case_file =
+      write("case.toml",
+            "[case]\nname = \"c\"\nworkspace = \"ws\"\n[input]\nnetworks = { pv = \"net.network.json\" }\n"
+            "[[scenario]]\nname = \"a\"\npv = { params = \"params_folder\", inflow = \"inflow.csv\" }\n");
+  const std::string error = stderr_of({"check", "--kind", "case", case_file.string()});
+  EXPECT_NE(error.find(case_file.string() + ": scenario"), std::string::npos) << error;
+  EXPECT_NE(error.find("is a folder, not a file"), std::string::npos) << error;
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <numeric>
 #include <string>
 
+#include "graph/network.h"
 #include "pipeline/atomic_file.h"
 #include "pipeline/csv.h"
 #include "pipeline/error.h"
@@ -277,6 +278,65 @@ TEST(SolveOptions, BadValuesNameTheOption) {
   ImpedanceOptions impedance;
   impedance.harmonics = -1;
   EXPECT_STREQ(error_of(impedance).as_flags().what(), "--harmonics: must be >= 0, got -1");
+  // A root of 1e300 cm was refused for its tree's "too many distinct segment sizes", naming no option.
+  impedance.harmonics = 4;
+  impedance.tree.root_radius_cm = 1e300;
+  EXPECT_EQ(error_of(impedance).key(), "root_radius_cm");
+}
+
+// Issue 16, messages: an inflow reaching past the period was blamed on "the period of the parameter
+// file" when that file set none (empty or cut short: the default 0.615 s is no patient's). The
+// message says where T came from, so that the file at fault is named.
+TEST(InflowFiles, ASampleBeyondThePeriodSaysWhereThePeriodCameFrom) {
+  const fs::path file =
+      fs::temp_directory_path() / ("hepaflow_long_inflow_" + std::to_string(::getpid()) + ".csv");
+  write_text_atomically(file, "t_s,q_ml_per_s\n0,10\n0.3,12\n0.658,10\n");
+  try {
+    read_inflow(file, 0.615, "flow.period_s of p.toml, or its default");
+    ADD_FAILURE() << "an inflow longer than the period was read";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.file(), file);
+    EXPECT_NE(e.problem().find("T = 0.615000 s (flow.period_s of p.toml, or its default)"), std::string::npos)
+        << e.what();
+  }
+  fs::remove(file);
+}
+
+// Issue 16, silent wrong results: a vessel whose length was multiplied by 1000 (a unit mistake, a hand
+// edit) ran for 40 periods and failed on periodicity, naming the parameter file. Its centerline points
+// say how long it is; a length unlike theirs is said, naming the file and the vessel.
+TEST(SolverNetworkFiles, ALengthUnlikeItsPointsIsSaid) {
+  Network network;
+  network.name = "two";
+  for (int i = 0; i < 2; ++i) {
+    Vessel v;
+    v.id = i;
+    if (i == 0) v.children = {1};
+    if (i == 1) v.parent = 0;
+    v.length = 10.0;
+    v.radius_in = v.radius_out = 1.0;
+    v.points = {{{0.0, 0.0, 10.0 * i}, 1.0}, {{0.0, 0.0, 10.0 * i + 10.0}, 1.0}};
+    network.vessels.push_back(v);
+  }
+  const fs::path file =
+      fs::temp_directory_path() / ("hepaflow_lengths_" + std::to_string(::getpid()) + ".json");
+  const auto said_reading = [&](const Network& n) {
+    write_network(file, n);
+    Progress::set_quiet(false);
+    ::testing::internal::CaptureStderr();
+    read_solver_network(file);
+    Progress::set_quiet(true);
+    return ::testing::internal::GetCapturedStderr();
+  };
+  EXPECT_EQ(said_reading(network), "");
+  // graph's lengths lie between the points' length minus 4 radii (junction trimming) and plus 2.
+  network.vessels[1].length = 7.0;
+  EXPECT_EQ(said_reading(network), "");
+  network.vessels[1].length = 10000.0;
+  EXPECT_NE(said_reading(network).find(file.string() +
+                                       ": warning: vessel 1 is 1e+04 mm long but its points trace 10 mm"),
+            std::string::npos);
+  fs::remove(file);
 }
 
 // Issue 16: inflow files that hold no blood flow are refused naming the file and the sample: flows of
