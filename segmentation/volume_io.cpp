@@ -252,18 +252,26 @@ void require_voxel_bytes(const std::filesystem::path& file, std::uintmax_t n_exp
               " holds " + std::to_string(n_held));
 }
 
-// The bytes a file holds, decompressed when it is gzip. ITK's NIfTI reader accepts a gzip stream that
-// ends early (a download cut short) and returns whatever it got; decompressing the whole stream once
-// checks its length and CRC first.
-std::uintmax_t content_bytes(const std::filesystem::path& file) {
-  if (!ends_with(lower_case(file.filename().string()), ".gz")) return std::filesystem::file_size(file);
+// Reads a file once, decompressed when it is gzip, handing `visit` each chunk and its offset; returns
+// the bytes it holds. ITK's NIfTI reader accepts a gzip stream that ends early (a download cut short)
+// and returns whatever it got, so the whole stream is read to check its length and CRC; a CT's voxels
+// are checked in the same pass, since each decompression costs seconds. Chunks are a multiple of 8
+// bytes from `aligned_from`, so that a visitor reading voxels from there never sees one split.
+template <class Visit>
+std::uintmax_t stream_content(const std::filesystem::path& file, std::uintmax_t aligned_from, Visit&& visit) {
   gzFile stream = gzopen(file.c_str(), "rb");
   require(stream != nullptr, file, "", "cannot open the file");
   std::vector<char> buffer(1 << 20);
   std::uintmax_t n_bytes = 0;
   int n_read = 0;
-  while ((n_read = gzread(stream, buffer.data(), static_cast<unsigned>(buffer.size()))) > 0)
-    n_bytes += n_read;
+  while (true) {
+    const std::uintmax_t to_aligned = n_bytes < aligned_from ? aligned_from - n_bytes : buffer.size();
+    const auto wanted = static_cast<unsigned>(std::min<std::uintmax_t>(buffer.size(), to_aligned));
+    n_read = gzread(stream, buffer.data(), wanted);
+    if (n_read <= 0) break;
+    visit(n_bytes, buffer.data(), static_cast<std::size_t>(n_read));
+    n_bytes += static_cast<std::uintmax_t>(n_read);
+  }
   // A stream cut short reads to its end like a whole one; zlib then reports Z_BUF_ERROR.
   int error_code = Z_OK;
   const std::string message = gzerror(stream, &error_code);
@@ -271,6 +279,12 @@ std::uintmax_t content_bytes(const std::filesystem::path& file) {
   require(n_read == 0 && error_code == Z_OK && close_code == Z_OK, file, "gzip stream",
           "truncated or corrupt compressed data" + (message.empty() ? std::string() : " (" + message + ")"));
   return n_bytes;
+}
+
+// The bytes a file holds, decompressed when it is gzip (its length and CRC checked).
+std::uintmax_t content_bytes(const std::filesystem::path& file) {
+  if (!ends_with(lower_case(file.filename().string()), ".gz")) return std::filesystem::file_size(file);
+  return stream_content(file, 0, [](std::uintmax_t, const char*, std::size_t) {});
 }
 
 // NIfTI-1: the fields of the 348-byte header that ITK's reader passes over. A broken magic makes it
@@ -381,61 +395,75 @@ void check_nifti_header(const NiftiFiles& files, const NiftiHeader& header) {
 
 // ITK's NIfTI reader turns NaN voxels of a float file into numbers, so validate_volume never sees
 // them: the voxels are checked as stored (float32 or float64, either byte order).
-template <class Float>
-std::optional<std::uintmax_t> first_non_finite(gzFile stream, std::uintmax_t n_bytes, bool swapped,
-                                               std::uintmax_t& n_non_finite) {
-  std::optional<std::uintmax_t> first;
-  std::vector<char> buffer(sizeof(Float) << 16);
-  std::uintmax_t n_seen = 0;
-  while (n_seen < n_bytes) {
-    const auto wanted = static_cast<unsigned>(std::min<std::uintmax_t>(buffer.size(), n_bytes - n_seen));
-    const int n_read = gzread(stream, buffer.data(), wanted);
-    if (n_read <= 0) break;
-    for (std::size_t at = 0; at + sizeof(Float) <= static_cast<std::size_t>(n_read); at += sizeof(Float)) {
+class NonFiniteVoxels {
+ public:
+  NonFiniteVoxels(int datatype, bool swapped, std::uintmax_t offset, std::uintmax_t n_bytes)
+      : datatype_(datatype), swapped_(swapped), offset_(offset), end_(offset + n_bytes) {}
+
+  bool applies() const { return datatype_ == kFloat32 || datatype_ == kFloat64; }
+
+  void operator()(std::uintmax_t at, const char* chunk, std::size_t n) {
+    if (datatype_ == kFloat32) return scan<float>(at, chunk, n);
+    if (datatype_ == kFloat64) scan<double>(at, chunk, n);
+  }
+
+  std::uintmax_t count() const { return n_non_finite_; }
+  std::uintmax_t first() const { return first_; }
+
+ private:
+  static constexpr int kFloat32 = 16;
+  static constexpr int kFloat64 = 64;
+
+  template <class Float>
+  void scan(std::uintmax_t at, const char* chunk, std::size_t n) {
+    // Chunks start on voxel boundaries from the offset (stream_content's alignment).
+    const std::uintmax_t begin = std::max(at, offset_);
+    const std::uintmax_t end = std::min<std::uintmax_t>(at + n, end_);
+    for (std::uintmax_t pos = begin; pos + sizeof(Float) <= end; pos += sizeof(Float)) {
       std::array<char, sizeof(Float)> raw{};
-      std::memcpy(raw.data(), &buffer[at], sizeof(Float));
-      if (swapped) std::reverse(raw.begin(), raw.end());
+      std::memcpy(raw.data(), chunk + (pos - at), sizeof(Float));
+      if (swapped_) std::reverse(raw.begin(), raw.end());
       if (std::isfinite(std::bit_cast<Float>(raw))) continue;
-      if (n_non_finite++ == 0) first = (n_seen + at) / sizeof(Float);
+      if (n_non_finite_++ == 0) first_ = (pos - offset_) / sizeof(Float);
     }
-    n_seen += static_cast<std::uintmax_t>(n_read);
   }
-  return first;
-}
 
-void check_nifti_float_voxels(const NiftiFiles& files, const NiftiHeader& header, std::uintmax_t offset,
-                              std::uintmax_t n_bytes) {
-  constexpr int kFloat32 = 16;
-  constexpr int kFloat64 = 64;
-  if (header.datatype() != kFloat32 && header.datatype() != kFloat64) return;
-  gzFile stream = gzopen(files.data.c_str(), "rb");
-  require(stream != nullptr, files.data, "", "cannot open the file");
-  std::uintmax_t n_non_finite = 0;
-  std::optional<std::uintmax_t> first;
-  if (gzseek(stream, static_cast<z_off_t>(offset), SEEK_SET) >= 0) {
-    first = header.datatype() == kFloat32
-                ? first_non_finite<float>(stream, n_bytes, header.swapped(), n_non_finite)
-                : first_non_finite<double>(stream, n_bytes, header.swapped(), n_non_finite);
-  }
-  gzclose_r(stream);
-  if (!first) return;
-  throw Error(files.header, "voxel data",
-              std::to_string(n_non_finite) + " voxel" + (n_non_finite == 1 ? " is" : "s are") +
-                  " NaN or infinite (first: voxel " + std::to_string(*first) +
-                  "); every voxel needs a finite value (ITK's reader would replace them)");
-}
+  int datatype_;
+  bool swapped_;
+  std::uintmax_t offset_, end_;
+  std::uintmax_t n_non_finite_ = 0, first_ = 0;
+};
 
+// The voxel data must be as long as the header's dimensions and datatype make it: shorter is a file
+// cut short (ITK pads it), longer a header that does not describe its data (other dimensions, or
+// bytes inserted: ITK reads the first voxels and drops the rest).
 void check_nifti_voxel_bytes(const NiftiFiles& files, const NiftiHeader& header, const itk::ImageIOBase& io) {
   const double vox_offset = files.single_file ? std::max(header.vox_offset(), 352.0) : header.vox_offset();
   if (!(vox_offset >= 0.0 && vox_offset < 1e15)) return;  // ITK refuses such an offset itself
-  const std::uintmax_t n_bytes = content_bytes(files.data);
   const auto offset = static_cast<std::uintmax_t>(vox_offset);
+  const std::uintmax_t n_expected = io.GetImageSizeInBytes();
+  NonFiniteVoxels non_finite(header.datatype(), header.swapped(), offset, n_expected);
+  const bool compressed = ends_with(lower_case(files.data.string()), ".gz");
+  const std::uintmax_t n_bytes = compressed || non_finite.applies()
+                                     ? stream_content(files.data, offset,
+                                                      [&](std::uintmax_t at, const char* chunk,
+                                                          std::size_t n) { non_finite(at, chunk, n); })
+                                     : std::filesystem::file_size(files.data);
   const std::string holder = files.data != files.header ? files.data.filename().string()
-                             : ends_with(lower_case(files.data.string()), ".gz") ? "the decompressed stream"
-                                                                                 : "the file";
-  require_voxel_bytes(files.header, io.GetImageSizeInBytes(), n_bytes > offset ? n_bytes - offset : 0,
-                      holder);
-  check_nifti_float_voxels(files, header, offset, io.GetImageSizeInBytes());
+                             : compressed               ? "the decompressed stream"
+                                                        : "the file";
+  const std::uintmax_t n_held = n_bytes > offset ? n_bytes - offset : 0;
+  require_voxel_bytes(files.header, n_expected, n_held, holder);
+  require(n_held == n_expected, files.header, "voxel data",
+          "the header's dimensions and datatype need " + std::to_string(n_expected) +
+              " bytes of voxel data, " + holder + " holds " + std::to_string(n_held) +
+              ": a header that does not describe its data (other dimensions, or bytes inserted)");
+  if (non_finite.count() > 0) {
+    throw Error(files.header, "voxel data",
+                std::to_string(non_finite.count()) + " voxel" + (non_finite.count() == 1 ? " is" : "s are") +
+                    " NaN or infinite (first: voxel " + std::to_string(non_finite.first()) +
+                    "); every voxel needs a finite value (ITK's reader would replace them)");
+  }
 }
 
 // MetaImage: a text header of "Key = value" lines ending with ElementDataFile. MetaIO cannot parse a

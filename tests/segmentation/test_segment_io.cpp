@@ -465,6 +465,26 @@ TEST(SegmentIoCorrupt, VoxelDataShorterThanTheHeaderSaysIsRefused) {
                           "fread got only 14 4-sized things, not 24");
 }
 
+// Issue 16: bytes inserted into a NIfTI (64 NUL bytes a third of the way in) shift every voxel after
+// them, and ITK read the first 24 and dropped the rest. More data than the header's dimensions and
+// datatype need is a header that does not describe its data: refused, .nii and .nii.gz alike (the
+// float voxels are checked in the same pass that decompresses the stream).
+TEST(SegmentIoCorrupt, VoxelDataLongerThanTheHeaderSaysIsRefused) {
+  const fs::path folder = scratch("long_data");
+  write_small_nifti(folder / "long.nii",
+                    [](std::vector<char>& bytes) { bytes.insert(bytes.begin() + 360, 64, '\0'); });
+  const std::string expected = "the header's dimensions and datatype need 96 bytes of voxel data, ";
+  expect_error_containing([&] { read_volume(folder / "long.nii"); }, expected + "the file holds 160");
+  gzip_file(folder / "long.nii", folder / "long.nii.gz");
+  expect_error_containing([&] { read_volume(folder / "long.nii.gz"); },
+                          expected + "the decompressed stream holds 160");
+  // The same file without the inserted bytes reads, gzip or not.
+  write_small_nifti(folder / "exact.nii");
+  EXPECT_EQ(read_volume(folder / "exact.nii").voxels.size(), kSmallVoxels);
+  gzip_file(folder / "exact.nii", folder / "exact.nii.gz");
+  EXPECT_EQ(read_volume(folder / "exact.nii.gz").voxels.size(), kSmallVoxels);
+}
+
 TEST(SegmentIoCorrupt, NiftiWithABrokenMagicIsRefused) {
   const fs::path folder = scratch("magic");
   // NIfTI's reader takes a .nii without its "n+1" magic for an Analyze 7.5 file (no orientation).
