@@ -526,7 +526,8 @@ def build_cases(hepaflow, base, cases_dir, verts, faces):
         ("NRRD huge sizes", "huge.nrrd", nrrd((40000, 40000, 40000), raw), "refuse"),
         ("NRRD unknown type", "type.nrrd", nrrd(shape, raw, {"type": "quaternion"}), "refuse"),
         ("NRRD unknown encoding", "enc.nrrd", nrrd(shape, raw, {"encoding": "zip-bomb"}), "refuse"),
-        ("NRRD gzip encoding, raw data", "gz.nrrd", nrrd(shape, raw, {"encoding": "gzip"}), "refuse"),
+        # zlib reads data that is not gzip as it is: teem gets the right voxels under a wrong encoding.
+        ("NRRD gzip encoding, raw data", "gz.nrrd", nrrd(shape, raw, {"encoding": "gzip"}), "warn"),
         ("NRRD missing sizes", "nosizes.nrrd", nrrd(shape, raw, drop=("sizes",)), "refuse"),
         ("NRRD 4 dimensions", "dim4.nrrd", nrrd(shape, raw, {"dimension": "4", "sizes": "32 32 32 1"}), "refuse"),
     ]

@@ -252,6 +252,17 @@ void require_voxel_bytes(const std::filesystem::path& file, std::uintmax_t n_exp
               " holds " + std::to_string(n_held));
 }
 
+// ... and no more either: longer data is a header that does not describe it (the readers take the
+// first voxels and drop the rest, so bytes inserted shift every voxel after them).
+void require_exact_voxel_bytes(const std::filesystem::path& file, std::uintmax_t n_expected,
+                               std::uintmax_t n_held, const std::string& holder) {
+  require_voxel_bytes(file, n_expected, n_held, holder);
+  require(n_held == n_expected, file, "voxel data",
+          "the header's dimensions and type need " + std::to_string(n_expected) + " bytes of voxel data, " +
+              holder + " holds " + std::to_string(n_held) +
+              ": a header that does not describe its data (other dimensions, or bytes inserted)");
+}
+
 // Reads a file once, decompressed when it is gzip, handing `visit` each chunk and its offset; returns
 // the bytes it holds. ITK's NIfTI reader accepts a gzip stream that ends early (a download cut short)
 // and returns whatever it got, so the whole stream is read to check its length and CRC; a CT's voxels
@@ -452,12 +463,7 @@ void check_nifti_voxel_bytes(const NiftiFiles& files, const NiftiHeader& header,
   const std::string holder = files.data != files.header ? files.data.filename().string()
                              : compressed               ? "the decompressed stream"
                                                         : "the file";
-  const std::uintmax_t n_held = n_bytes > offset ? n_bytes - offset : 0;
-  require_voxel_bytes(files.header, n_expected, n_held, holder);
-  require(n_held == n_expected, files.header, "voxel data",
-          "the header's dimensions and datatype need " + std::to_string(n_expected) +
-              " bytes of voxel data, " + holder + " holds " + std::to_string(n_held) +
-              ": a header that does not describe its data (other dimensions, or bytes inserted)");
+  require_exact_voxel_bytes(files.header, n_expected, n_bytes > offset ? n_bytes - offset : 0, holder);
   if (non_finite.count() > 0) {
     throw Error(files.header, "voxel data",
                 std::to_string(non_finite.count()) + " voxel" + (non_finite.count() == 1 ? " is" : "s are") +
@@ -519,13 +525,13 @@ void check_metaimage_voxel_bytes(const std::filesystem::path& file, const MetaIm
   const std::uintmax_t n_expected = io.GetImageSizeInBytes();
   if (data_file == "LOCAL") {
     const std::uintmax_t n_bytes = std::filesystem::file_size(file);
-    require_voxel_bytes(file, n_expected, n_bytes > header.data_offset ? n_bytes - header.data_offset : 0,
-                        "the file");
+    require_exact_voxel_bytes(file, n_expected,
+                              n_bytes > header.data_offset ? n_bytes - header.data_offset : 0, "the file");
     return;
   }
   const std::filesystem::path path = file.parent_path() / data_file;
   if (!std::filesystem::is_regular_file(path) || !header.field("HeaderSize").empty()) return;
-  require_voxel_bytes(file, n_expected, std::filesystem::file_size(path), path.filename().string());
+  require_exact_voxel_bytes(file, n_expected, std::filesystem::file_size(path), path.filename().string());
 }
 
 // Checks of a file's own header that need no ITK (before it reads the header: MetaIO fails on a NaN
@@ -542,8 +548,40 @@ void check_format_header(const std::filesystem::path& file, const std::string& f
   }
 }
 
+// NRRD with its raw voxels attached (the common case of 3D Slicer's .nrrd without compression): they
+// must be as long as the header says. teem refuses short data itself ("fread got only ..."), but reads
+// the first voxels of longer data and drops the rest (bytes inserted shift every voxel after them).
+// Compressed, detached and skipped data are left to teem.
+void check_nrrd_voxel_bytes(const std::filesystem::path& file, const itk::ImageIOBase& io) {
+  std::ifstream in(file, std::ios::binary);
+  std::string line;
+  std::map<std::string, std::string> fields;
+  bool header_ended = false;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) {
+      header_ended = true;
+      break;
+    }
+    const auto colon = line.find(':');
+    if (line.front() == '#' || colon == std::string::npos) continue;
+    std::string key = lower_case(line.substr(0, colon));
+    key.erase(std::remove(key.begin(), key.end(), ' '), key.end());
+    const auto value_start = line.find_first_not_of(" =", colon + 1);
+    fields[key] = value_start == std::string::npos ? std::string() : lower_case(line.substr(value_start));
+  }
+  if (!header_ended || fields["encoding"] != "raw" || fields.count("datafile") || fields.count("byteskip") ||
+      fields.count("lineskip")) {
+    return;
+  }
+  const auto data_offset = static_cast<std::uintmax_t>(in.tellg());
+  const std::uintmax_t n_bytes = std::filesystem::file_size(file);
+  const std::uintmax_t n_held = n_bytes > data_offset ? n_bytes - data_offset : 0;
+  const std::uintmax_t n_expected = io.GetImageSizeInBytes();
+  require_exact_voxel_bytes(file, n_expected, n_held, "the file");
+}
+
 // The voxel data must be as long as the header says (ITK pads a short file, or reads past it).
-// NRRD is left to teem, which refuses short raw data itself ("fread got only ...").
 void check_voxel_data_length(const std::filesystem::path& file, const std::string& format,
                              const itk::ImageIOBase& io) {
   if (format == "NiftiImageIO") {
@@ -552,6 +590,8 @@ void check_voxel_data_length(const std::filesystem::path& file, const std::strin
     if (header) return check_nifti_voxel_bytes(*files, *header, io);
   } else if (format == "MetaImageIO") {
     return check_metaimage_voxel_bytes(file, MetaImageHeader::read(file), io);
+  } else if (format == "NrrdImageIO" && ends_with(lower_case(file.filename().string()), ".nrrd")) {
+    return check_nrrd_voxel_bytes(file, io);
   }
   if (ends_with(lower_case(file.filename().string()), ".gz")) content_bytes(file);
 }

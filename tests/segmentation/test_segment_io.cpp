@@ -459,9 +459,13 @@ TEST(SegmentIoCorrupt, VoxelDataShorterThanTheHeaderSaysIsRefused) {
     std::ofstream(folder / "pair.img", std::ios::binary) << bytes.substr(352, 56);
   }
   expect_error_containing([&] { read_volume(folder / "pair.hdr"); }, expected + "pair.img holds 56");
-  // teem refuses short raw NRRD data itself; its reason is kept, on one line.
   write_nrrd(folder / "short.nrrd", "", short_data);
-  expect_error_containing([&] { read_volume(folder / "short.nrrd"); },
+  expect_error_containing([&] { read_volume(folder / "short.nrrd"); }, expected + "the file holds 56");
+  // teem refuses short detached raw data itself; its reason is kept, on one line.
+  std::ofstream(folder / "short.nhdr")
+      << "NRRD0004\ntype: float\ndimension: 3\nsizes: 4 3 2\nendian: little\n"
+         "encoding: raw\ndata file: short.raw\n\n";
+  expect_error_containing([&] { read_volume(folder / "short.nhdr"); },
                           "fread got only 14 4-sized things, not 24");
 }
 
@@ -473,11 +477,17 @@ TEST(SegmentIoCorrupt, VoxelDataLongerThanTheHeaderSaysIsRefused) {
   const fs::path folder = scratch("long_data");
   write_small_nifti(folder / "long.nii",
                     [](std::vector<char>& bytes) { bytes.insert(bytes.begin() + 360, 64, '\0'); });
-  const std::string expected = "the header's dimensions and datatype need 96 bytes of voxel data, ";
+  const std::string expected = "the header's dimensions and type need 96 bytes of voxel data, ";
   expect_error_containing([&] { read_volume(folder / "long.nii"); }, expected + "the file holds 160");
   gzip_file(folder / "long.nii", folder / "long.nii.gz");
   expect_error_containing([&] { read_volume(folder / "long.nii.gz"); },
                           expected + "the decompressed stream holds 160");
+  // So is a NRRD or MetaImage whose raw voxels are followed by more (teem and MetaIO took the first).
+  const std::string long_data = small_float_bytes() + std::string(64, '\0');
+  write_nrrd(folder / "long.nrrd", "", long_data);
+  expect_error_containing([&] { read_volume(folder / "long.nrrd"); }, "the file holds 160");
+  write_mha(folder / "long.mha", "", long_data);
+  expect_error_containing([&] { read_volume(folder / "long.mha"); }, "the file holds 160");
   // The same file without the inserted bytes reads, gzip or not.
   write_small_nifti(folder / "exact.nii");
   EXPECT_EQ(read_volume(folder / "exact.nii").voxels.size(), kSmallVoxels);
