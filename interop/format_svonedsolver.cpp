@@ -230,6 +230,12 @@ Deck read_deck(const std::filesystem::path& file) {
                      "formulation stabilization");
       require(!deck.solver_options, w.file, w.item(), "SOLVEROPTIONS is given twice");
       deck.solver_options = card;
+    } else if (keyword == "NODE") {
+      // Not kept (the vessels' geometry is their SEGMENT lengths), but svOneDSolver draws its results
+      // at these points: a node that is not a place is a damaged deck.
+      require_fields(card, 4, 4, "id x y z");
+      integer(card.fields[1], w, "node id");
+      for (std::size_t k = 2; k <= 4; ++k) number(card.fields[k], w, std::string("node ") + "xyz"[k - 2]);
     } else {
       require(kIgnored.count(keyword) == 1, w.file, w.item(), "unknown card '" + card.fields[0] + "'");
     }

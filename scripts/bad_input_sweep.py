@@ -398,7 +398,8 @@ def file_corruptions(bld, name, text_bytes):
     return [
         ("empty", bld.f(f"{stem}_empty{ext}", b"")),
         ("truncated to half", bld.f(f"{stem}_half{ext}", text_bytes[: n // 2])),
-        ("truncated to 20 bytes", bld.f(f"{stem}_head{ext}", text_bytes[:20])),
+        # (a file of 20 bytes or fewer is whole at 20 bytes: no case)
+        *([("truncated to 20 bytes", bld.f(f"{stem}_head{ext}", text_bytes[:20]))] if n > 20 else []),
         ("random bytes", bld.f(f"{stem}_garbage{ext}", garbage(2048))),
         ("NUL bytes inside", bld.f(f"{stem}_nul{ext}", text_bytes[: n // 3] + b"\0" * 64 + text_bytes[n // 3 :])),
     ]

@@ -940,15 +940,55 @@ class Run {
     return change;
   }
 
+  // The longest time a wave takes from the root's inlet to a terminal's outlet at the reference wave
+  // speeds, s, and that terminal.
+  std::pair<double, int> longest_wave_transit() const {
+    std::vector<double> arrival(vessels_.size(), -1.0);
+    std::pair<double, int> longest{0.0, 0};
+    for (const Vessel& vessel : network_.vessels) {
+      // Parents first: a vessel's arrival time is its parent's plus its own crossing.
+      std::vector<int> chain;
+      for (int id = vessel.id; arrival[static_cast<std::size_t>(id)] < 0.0;) {
+        chain.push_back(id);
+        const std::optional<int>& parent = network_.vessels[static_cast<std::size_t>(id)].parent;
+        if (!parent) break;
+        id = *parent;
+      }
+      for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
+        const VesselModel& v = vessels_[static_cast<std::size_t>(*it)];
+        double crossing_s = 0.0;
+        for (double f : v.f) crossing_s += v.dx_cm / std::sqrt(f / (2.0 * rho_));
+        crossing_s *= static_cast<double>(v.n_points - 1) / static_cast<double>(v.n_points);
+        const std::optional<int>& parent = network_.vessels[static_cast<std::size_t>(*it)].parent;
+        arrival[static_cast<std::size_t>(*it)] =
+            crossing_s + (parent ? arrival[static_cast<std::size_t>(*parent)] : 0.0);
+        if (arrival[static_cast<std::size_t>(*it)] > longest.first)
+          longest = {arrival[static_cast<std::size_t>(*it)], *it};
+      }
+    }
+    return longest;
+  }
+
+  // Not periodic by max_periods. When waves take longer than a period to reach a terminal and come
+  // back, the network is what is slow (a length in another unit, a 10 m tree): the error then names
+  // the network, not the numerics, and says how many periods a round trip takes.
   [[noreturn]] void fail_not_periodic(int max_periods, double stored_fraction) const {
     const NumericsParameters& num = params_.numerics;
-    throw NotPeriodic("", "numerics.max_periods",
-                      "the run is not periodic after " + std::to_string(max_periods) +
-                          " periods (last change of the inlet pressure " +
-                          format("%.3g", result_.periodicity_error) + " of the pulse, tolerance " +
-                          format("%.3g", num.periodicity_tolerance) + "; volume stored " +
-                          format("%.3g", stored_fraction) + " of the inflow, tolerance " +
-                          format("%.3g", num.storage_tolerance) + ")");
+    const std::string what = "the run is not periodic after " + std::to_string(max_periods) +
+                             " periods (last change of the inlet pressure " +
+                             format("%.3g", result_.periodicity_error) + " of the pulse, tolerance " +
+                             format("%.3g", num.periodicity_tolerance) + "; volume stored " +
+                             format("%.3g", stored_fraction) + " of the inflow, tolerance " +
+                             format("%.3g", num.storage_tolerance) + ")";
+    const auto [transit_s, terminal] = longest_wave_transit();
+    const double round_trip_periods = 2.0 * transit_s / params_.flow.period_s;
+    if (round_trip_periods > 1.0) {
+      throw NotPeriodic("", "vessel " + std::to_string(terminal),
+                        what + ": a wave takes " + format("%.3g", round_trip_periods) +
+                            " periods from the root to here and back; are the network's lengths right? (else "
+                            "raise numerics.max_periods)");
+    }
+    throw NotPeriodic("", "numerics.max_periods", what);
   }
 
   const Network& network_;

@@ -313,6 +313,9 @@ TEST_F(Interop, BadDecksNameFileAndLine) {
   expect_error_at([&] { f.read(file); }, file, line_of(file, "SEGMENT left "), "not a number");
   file = variant("outlet.in", "RCR RCR_RIGHT", "FLOW RCR_RIGHT");
   expect_error_at([&] { f.read(file); }, file, line_of(file, "SEGMENT right"), "FLOW");
+  // Issue 16: NODE cards are not kept, but a NaN coordinate is a damaged deck, not a drawing.
+  file = variant("node.in", "NODE 1 0.0 0.0 -8.0", "NODE 1 0.0 nan -8.0");
+  expect_error_at([&] { f.read(file); }, file, line_of(file, "NODE 1"), "node y");
   file = variant("rcr.in", "0.0 33000.0\n", "");
   expect_error_at([&] { f.read(file); }, file, line_of(file, "DATATABLE RCR_RIGHT"), "Rp, C, Rd");
 }

@@ -20,6 +20,7 @@
 #include "pipeline/progress.h"
 #include "solver/impedance_command.h"
 #include "solver/inflow.h"
+#include "solver/model.h"
 #include "solver/olufsen_format.h"
 #include "solver/parameters.h"
 #include "solver/results.h"
@@ -100,6 +101,29 @@ TEST_F(SolverNetworks, ImpossibleFlowIsRefusedBeforeTimeStepping) {
     // Refused by the plan, before any step: the steady state of that flow has no solution.
     EXPECT_NE(e.problem().find("the mean inflow"), std::string::npos) << e.problem();
   }
+}
+
+// Issue 16: a vessel 1000 times too long (5.5 m) ran 40 periods and was refused as "not periodic",
+// naming the parameter file's numerics.max_periods. A wave crossing such a network takes longer than
+// a period, which is the network's doing: the error names the far vessel and the round trip.
+TEST_F(SolverNetworks, NotPeriodicBecauseWavesCannotCrossTheNetworkInAPeriodNamesTheNetwork) {
+  SolverParameters p;
+  p.outlet.kind = OutletKind::kResistance;
+  p.outlet.resistance_dyn_s_per_cm5 = 1000.0;
+  p.numerics.max_periods = 3;
+  p.numerics.min_periods = 1;
+  const InflowWaveform inflow({0.0, 0.2, p.flow.period_s}, {5.0, 15.0, 5.0}, p.flow.period_s);
+  const auto item_and_problem = [&](double length_cm) -> std::pair<std::string, std::string> {
+    try {
+      simulate(single_vessel(length_cm, 0.3, 0.3), p, inflow);
+    } catch (const NotPeriodic& e) {
+      return {e.item(), e.problem()};
+    }
+    return {"periodic", ""};
+  };
+  const auto [item, problem] = item_and_problem(550.0);
+  EXPECT_EQ(item, "vessel 0") << problem;
+  EXPECT_NE(problem.find("periods from the root to here and back"), std::string::npos) << problem;
 }
 
 TEST_F(SolverNetworks, CflViolationDuringTheRunRestartsWithSmallerStepOrNamesVesselAndTime) {
