@@ -420,8 +420,19 @@ class LegacyVtkWalk {
     for (std::vector<std::string> words = body_.keyword_line(); !words.empty();
          words = body_.keyword_line()) {
       const std::string keyword = upper(words[0]);
-      if (keyword == "FIELD" || keyword == "POINT_DATA" || keyword == "CELL_DATA" || keyword == "METADATA")
-        return;  // VTK reads these itself
+      if (keyword == "METADATA") return;  // VTK reads it itself (key-value information, no counts)
+      if (keyword == "POINT_DATA" || keyword == "CELL_DATA") {
+        attribute_tuples_ = words.size() >= 2 ? parse_count(words[1]) : std::nullopt;
+        if (!attribute_tuples_) return;
+        attribute_owner_ = keyword;
+        previous = keyword;
+        continue;
+      }
+      if (keyword == "FIELD" || (attribute_tuples_ && is_attribute_section(keyword))) {
+        if (!(keyword == "FIELD" ? field(words) : attribute(keyword, words))) return;
+        previous = (attribute_tuples_ ? attribute_owner_ + " " : std::string()) + keyword;
+        continue;
+      }
       if (keyword != "POINTS" && !is_cell_section(keyword)) {
         throw Error(file_, previous,
                     (is_number(words[0])
@@ -494,6 +505,83 @@ class LegacyVtkWalk {
     return true;
   }
 
+  static bool is_attribute_section(const std::string& keyword) {
+    return keyword == "SCALARS" || keyword == "COLOR_SCALARS" || keyword == "LOOKUP_TABLE" ||
+           keyword == "VECTORS" || keyword == "NORMALS" || keyword == "TEXTURE_COORDINATES" ||
+           keyword == "TENSORS" || keyword == "TENSORS6";
+  }
+
+  // `n_declared` values of `value_bytes` each (binary) must follow for `section`.
+  void require_values(const std::string& section, std::uint64_t n_declared, std::size_t value_bytes) {
+    const std::uint64_t n_found = body_.skip_values(n_declared, value_bytes);
+    if (n_found < n_declared) require_values_end_cleanly(section);
+    require(n_found == n_declared, file_, section,
+            "the header declares " + std::to_string(n_declared) + " values, the file holds " +
+                std::to_string(n_found) + kWrongCount);
+  }
+
+  // A point or cell attribute: `n` tuples of as many components as its header line says (VTK's
+  // reader fills a short array with zeros: a centerline's radii cut short were read as half of them
+  // 0). Colours and lookup tables are unsigned chars in binary files. False for a layout this walk
+  // does not model, which VTK then reads itself.
+  bool attribute(const std::string& keyword, const std::vector<std::string>& words) {
+    const std::uint64_t n = *attribute_tuples_;
+    const std::string section = attribute_owner_ + " " + keyword + (words.size() >= 2 ? " " + words[1] : "");
+    const auto count_at = [&](std::size_t idx) {
+      return words.size() > idx ? parse_count(words[idx]) : std::nullopt;
+    };
+    const auto type_at = [&](std::size_t idx) { return words.size() > idx ? vtk_type_bytes(words[idx]) : 0; };
+    const auto multiply = [](std::uint64_t a, std::uint64_t b) -> std::optional<std::uint64_t> {
+      if (b != 0 && a > std::numeric_limits<std::uint64_t>::max() / b) return std::nullopt;
+      return a * b;
+    };
+    std::optional<std::uint64_t> n_values;
+    std::size_t value_bytes = 0;
+    if (keyword == "SCALARS") {
+      const std::optional<std::uint64_t> components = words.size() >= 4 ? count_at(3) : 1;
+      value_bytes = type_at(2);
+      // A LOOKUP_TABLE line always follows, naming the table (text, also in binary files).
+      const std::vector<std::string> table = body_.keyword_line();
+      if (table.empty() || upper(table[0]) != "LOOKUP_TABLE" || !components) return false;
+      n_values = multiply(n, *components);
+    } else if (keyword == "COLOR_SCALARS" || keyword == "LOOKUP_TABLE") {
+      const std::optional<std::uint64_t> per = count_at(2);
+      if (!per) return false;
+      n_values = keyword == "COLOR_SCALARS" ? multiply(n, *per) : multiply(*per, 4);
+      value_bytes = 1;
+    } else if (keyword == "TEXTURE_COORDINATES") {
+      const std::optional<std::uint64_t> dimension = count_at(2);
+      if (!dimension) return false;
+      n_values = multiply(n, *dimension);
+      value_bytes = type_at(3);
+    } else {
+      const std::uint64_t per = keyword == "TENSORS" ? 9 : keyword == "TENSORS6" ? 6 : 3;
+      n_values = multiply(n, per);
+      value_bytes = type_at(2);
+    }
+    if (!n_values || value_bytes == 0) return false;
+    require_values(section, *n_values, value_bytes);
+    return true;
+  }
+
+  // FIELD name n, then n arrays of "name components tuples type" and their values.
+  bool field(const std::vector<std::string>& words) {
+    const std::optional<std::uint64_t> n_arrays = words.size() >= 3 ? parse_count(words[2]) : std::nullopt;
+    if (!n_arrays) return false;
+    for (std::uint64_t array_idx = 0; array_idx < *n_arrays; ++array_idx) {
+      const std::vector<std::string> array = body_.keyword_line();
+      if (array.size() < 4) return false;
+      const std::optional<std::uint64_t> components = parse_count(array[1]);
+      const std::optional<std::uint64_t> tuples = parse_count(array[2]);
+      const std::size_t value_bytes = vtk_type_bytes(array[3]);
+      if (!components || !tuples || value_bytes == 0 ||
+          (*tuples != 0 && *components > std::numeric_limits<std::uint64_t>::max() / *tuples))
+        return false;
+      require_values("FIELD " + words[1] + " " + array[0], *components * *tuples, value_bytes);
+    }
+    return true;
+  }
+
   // Values of `section` that stop short must stop at the end of the file or at a keyword (a count in
   // the header too large); a word that is neither is a corrupt value, said as such.
   void require_values_end_cleanly(const std::string& section) {
@@ -513,6 +601,8 @@ class LegacyVtkWalk {
   const std::filesystem::path& file_;
   LegacyVtkHeader header_;
   LegacyVtkBody body_;
+  std::optional<std::uint64_t> attribute_tuples_;  // after POINT_DATA n or CELL_DATA n
+  std::string attribute_owner_;
 };
 
 }  // namespace

@@ -20,10 +20,11 @@ std::vector<std::string> split_lines(const std::string& text);
 // the header must end (end_header). A header this walk does not understand is left to the reader.
 void check_ply_element_counts(const std::filesystem::path& file);
 
-// Legacy VTK polydata, ASCII or binary, file versions up to 5.1 (offsets and connectivity): POINTS
-// and the VERTICES, LINES, POLYGONS and TRIANGLE_STRIPS sections must hold what their lines declare.
-// The walk stops at the first section it does not model (FIELD, POINT_DATA, CELL_DATA, METADATA),
-// which VTK then reads itself; other data sets are left to the reader.
+// Legacy VTK polydata, ASCII or binary, file versions up to 5.1 (offsets and connectivity): POINTS,
+// the VERTICES, LINES, POLYGONS and TRIANGLE_STRIPS sections, FIELD arrays and the POINT_DATA and
+// CELL_DATA attributes (SCALARS, COLOR_SCALARS, LOOKUP_TABLE, VECTORS, NORMALS, TEXTURE_COORDINATES,
+// TENSORS) must hold what their lines declare. The walk stops at METADATA and at any layout it does
+// not model (string arrays, say), which VTK then reads itself; other data sets are left to the reader.
 void check_legacy_vtk_counts(const std::filesystem::path& file);
 
 }  // namespace hepaflow

@@ -3,6 +3,11 @@
 // meshes (an icosphere, cubes) are built here and written by this file's own writers.
 #include <gtest/gtest.h>
 #include <unistd.h>
+#include <vtkDoubleArray.h>
+#include <vtkFieldData.h>
+#include <vtkIntArray.h>
+#include <vtkPointData.h>
+#include <vtkPolyData.h>
 #include <vtkPolyDataWriter.h>
 
 #include <algorithm>
@@ -914,6 +919,54 @@ TEST(ImportErrors, LegacyVtkHoldingOtherCountsThanDeclaredIsRefused) {
   expect_import_refused(dir / "nul.vtk", "value '0\?\?\?\?' is not a number (a corrupt file)");
   by_hand(dir / "whole.vtk", 8, "POLYGONS 12 48");
   EXPECT_EQ(import_surface(dir / "whole.vtk", ImportOptions{}).triangles.size(), 12u);
+}
+
+// Issue 16: the walk stopped at POINT_DATA, and VTK's reader fills an attribute array cut short with
+// zeros (a centerline's radii cut at half were read as a taper to 0). The attributes and field arrays
+// VTK writes (scalars with their lookup table, normals, a field array; ASCII and binary, versions 4.2
+// and 5.1, which adds METADATA) are walked too: whole files read, files cut inside them are refused
+// naming the array.
+TEST(ImportErrors, LegacyVtkAttributesHoldingFewerValuesThanDeclaredAreRefused) {
+  TempDir dir;
+  const TriangleMesh cube = box({0, 0, 0}, {10, 10, 10});
+  vtkSmartPointer<vtkPolyData> polydata = to_polydata(cube);
+  const auto point_array = [&](const char* name, int components) {
+    auto array = vtkSmartPointer<vtkDoubleArray>::New();
+    array->SetName(name);
+    array->SetNumberOfComponents(components);
+    for (vtkIdType i = 0; i < polydata->GetNumberOfPoints() * components; ++i)
+      array->InsertNextValue(0.5 + i);
+    return array;
+  };
+  polydata->GetPointData()->SetScalars(point_array("Radius", 1));
+  polydata->GetPointData()->SetNormals(point_array("Normals", 3));
+  polydata->GetPointData()->AddArray(point_array("Distance", 2));
+  auto label = vtkSmartPointer<vtkIntArray>::New();
+  label->SetName("Label");
+  label->InsertNextValue(7);
+  polydata->GetFieldData()->AddArray(label);
+  for (const bool binary : {false, true}) {
+    for (const int version : {42, 51}) {
+      const std::string stem = (binary ? "binary_" : "ascii_") + std::to_string(version);
+      SCOPED_TRACE(stem);
+      const auto whole = dir / (stem + ".vtk");
+      auto writer = vtkSmartPointer<vtkPolyDataWriter>::New();
+      writer->SetInputData(polydata);
+      writer->SetFileName(whole.c_str());
+      writer->SetFileVersion(version);
+      if (binary) writer->SetFileTypeToBinary();
+      ASSERT_EQ(writer->Write(), 1);
+      EXPECT_EQ(import_surface(whole, ImportOptions{}).triangles.size(), 12u);
+      // Cut in the middle of the last point array's values.
+      const std::string bytes = read_file_bytes(whole);
+      const std::size_t distance = bytes.find("Distance 2 8");
+      ASSERT_NE(distance, std::string::npos);
+      const std::size_t values = bytes.find('\n', distance) + 1;
+      std::ofstream(dir / (stem + "_cut.vtk"), std::ios::binary) << bytes.substr(0, values + 40);
+      expect_import_refused(dir / (stem + "_cut.vtk"),
+                            "FIELD FieldData Distance: the header declares 16 values");
+    }
+  }
 }
 
 // Issue 16 (found by scripts/bad_input_sweep.sh): a PLY cut inside its header sent assimp into an
