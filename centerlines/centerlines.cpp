@@ -337,6 +337,7 @@ std::size_t inlet_nearest_seed(const std::vector<Candidate>& ends, const Point3&
   });
   const double snapped_mm = distance_mm(ends[nearest].position_mm, seed);
   std::vector<Point3> positions;
+  positions.reserve(ends.size());
   for (const Candidate& c : ends) positions.push_back(c.position_mm);
   const double extent_mm = extent_of(positions);
   if (!(snapped_mm <= extent_mm)) {

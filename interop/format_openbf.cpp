@@ -70,7 +70,7 @@ class YamlReader {
 
   double number(const YAML::Node& node, const std::string& item) const {
     if (node.IsScalar()) {
-      const std::string text = node.Scalar();
+      const std::string& text = node.Scalar();
       double value = 0.0;
       const auto result = std::from_chars(text.data(), text.data() + text.size(), value);
       if (result.ec == std::errc() && result.ptr == text.data() + text.size() && std::isfinite(value)) {
@@ -215,7 +215,7 @@ std::vector<std::optional<std::size_t>> parents_from_nodes(const YamlReader& rea
 
 // Where openBF finds an inlet file: relative to the working folder, then beside the YAML file.
 fs::path locate(const fs::path& yaml_file, const std::string& name) {
-  const fs::path given(name);
+  fs::path given(name);
   if (given.is_absolute() || fs::exists(given)) return given;
   return yaml_file.parent_path() / given;
 }
@@ -390,11 +390,12 @@ Model read_openbf(const fs::path& yaml_file) {
     if (solver_node["cycles"]) params.numerics.max_periods = reader.integer(solver_node, "cycles", "solver");
     params.numerics.min_periods = std::min(params.numerics.min_periods, params.numerics.max_periods);
     if (YamlReader::lookup(solver_node, {"convergence_tolerance", "convergence tolerance"})) {
-      model.notes.push_back(
+      model.notes.emplace_back(
           "openBF's convergence_tolerance (RMS change of P between cycles) is not carried; hepaflow stops on "
           "numerics.periodicity_tolerance");
     }
-    if (solver_node["jump"]) model.notes.push_back("openBF's jump (samples saved per cycle) is not carried");
+    if (solver_node["jump"])
+      model.notes.emplace_back("openBF's jump (samples saved per cycle) is not carried");
   }
 
   std::vector<OpenbfVessel> vessels;
@@ -513,7 +514,7 @@ Model read_openbf(const fs::path& yaml_file) {
   bool tapered = false;
   for (const OpenbfVessel& o : vessels) tapered = tapered || o.rp_m != o.rd_m;
   if (tapered) {
-    model.notes.push_back(
+    model.notes.emplace_back(
         "openBF tapers radii linearly from Rp to Rd; hepaflow exponentially between the same ends");
   }
   for (const char* key : {"visco-elastic", "inlet_impedance_matching"}) {
@@ -564,7 +565,7 @@ std::vector<fs::path> write_openbf(const Model& model, const fs::path& output_di
   double gamma = params.flow.gamma;
   if (params.flow.profile == solver::VelocityProfile::kStokes) {
     gamma = 9.0;
-    notes.push_back(
+    notes.emplace_back(
         "hepaflow's Stokes-layer profile has no openBF form: written as gamma_profile 9 (a flat profile)");
   } else if (gamma != std::round(gamma)) {
     notes.push_back("openBF's gamma_profile is a whole number: gamma " + format_number(gamma) +
@@ -671,7 +672,7 @@ std::vector<fs::path> write_openbf(const Model& model, const fs::path& output_di
         std::to_string(n_dropped_venous) +
         " resistance outlet(s) have p_venous != 0, which openBF's reflection outlet cannot hold (dropped)");
   }
-  notes.push_back(
+  notes.emplace_back(
       "hepaflow's numerics (points_per_cm, periodicity and storage tolerances) have no openBF form");
   if (!model.inflow) {
     notes.push_back("the model has no inflow: write " + inlet_file.filename().string() +

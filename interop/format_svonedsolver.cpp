@@ -423,7 +423,7 @@ Model model_of_deck(const Deck& deck, const std::filesystem::path& file) {
     }
   }
   if (linear) {
-    model.notes.push_back(
+    model.notes.emplace_back(
         "LINEAR materials (constant Eh/r0 = k1) are read as the olufsen wall law with k1 = 0, k3 = Eh/r0: "
         "p - p0 = (4/3) k3 (1 - sqrt(A0/A)), as svOneDSolver has computed it since November 2023 (earlier "
         "versions left out the 4/3)");
@@ -475,7 +475,7 @@ Model model_of_deck(const Deck& deck, const std::filesystem::path& file) {
       exact_number(p.flow.gamma) +
       "; hepaflow keeps the flat-profile momentum flux (alpha = 1) where svOneDSolver uses " +
       "1 + 1/(n + 1)");
-  model.notes.push_back(
+  model.notes.emplace_back(
       "NODE coordinates and segment names are not kept (the vessels have no centerline points)");
   p.check(file);
   return model;
@@ -587,7 +587,7 @@ std::vector<std::filesystem::path> write_svonedsolver(const Model& model,
           << exact_number(nodes[k][2]) << '\n';
   }
   if (network.vessels.front().points.empty())
-    deck_notes.push_back("NODE coordinates are a drawing (the network has no centerline points)");
+    deck_notes.emplace_back("NODE coordinates are a drawing (the network has no centerline points)");
   cards << "\n# JOINT name node inlet_list outlet_list, one per branching vessel\n";
   for (const Vessel& v : network.vessels) {
     if (v.is_terminal()) continue;
@@ -667,7 +667,7 @@ std::vector<std::filesystem::path> write_svonedsolver(const Model& model,
                        std::to_string(kPeriods) +
                        " periods, saved every 10 steps (hepaflow's own step is CFL-chosen)");
   if (p.numerics.junction_pressure == solver::JunctionPressure::kTotal) {
-    deck_notes.push_back(
+    deck_notes.emplace_back(
         "junctions conserve total pressure in hepaflow ([numerics].junction_pressure); svOneDSolver's "
         "joints impose one static pressure");
   }

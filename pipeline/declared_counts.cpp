@@ -496,11 +496,7 @@ class LegacyVtkWalk {
               "the " + array + " array its header line announces is missing" + kWrongCount);
       const std::size_t value_bytes = words.size() >= 2 ? vtk_type_bytes(words[1]) : 0;
       if (value_bytes == 0) return false;
-      const std::uint64_t n_found = body_.skip_values(n_declared, value_bytes);
-      if (n_found < n_declared) require_values_end_cleanly(keyword + " " + array);
-      require(n_found == n_declared, file_, keyword + " " + array,
-              "the header declares " + std::to_string(n_declared) + " values, the file holds " +
-                  std::to_string(n_found) + kWrongCount);
+      require_values(std::string(keyword).append(" ").append(array), n_declared, value_bytes);
     }
     return true;
   }
