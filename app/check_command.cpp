@@ -63,8 +63,8 @@ struct CheckContext {
 
 // The size of the network's run (solver::plan_grid) under the parameters given before it, or under
 // hepaflow's defaults: beyond a limit it is an Error naming the parameter file, or with the defaults
-// a warning, since the parameters `solve` will be given are not known (a 10 000-vessel chain needs
-// gigabytes at the default grid).
+// a warning, since the parameters `solve` will be given are not known (a 20 000-outlet star needs
+// 11 GB at the default grid).
 std::string run_size_note(const Network& network, const fs::path& file, const CheckContext& context) {
   const solver::SolverParameters params = context.params.value_or(solver::SolverParameters{});
   const std::string under =

@@ -131,7 +131,10 @@ void PhantomOptions::check() const {
                  "needs one value or three (i,j,k), got " + std::to_string(voxel_size_mm.size()));
   for (double v : voxel_size_mm)
     require_option(v > 0.05 && v <= 5.0, "voxel_size", "must lie in (0.05, 5] mm");
-  require_option(noise_hu >= 0.0, "noise", "must be non-negative (HU)");
+  // A CT's noise is some 5-50 HU and its blur about a voxel: past 1000 HU of noise or 20 mm of blur
+  // (a 1e300 written by mistake) the image is no CT of anything, and its int16 voxels saturate.
+  require_option(noise_hu >= 0.0 && noise_hu <= 1000.0, "noise", "must lie in [0, 1000] HU");
+  require_option(psf_sigma_mm <= 20.0, "psf_sigma", "must be at most 20 mm");
   require_option(size >= 0.3 && size <= 2.0, "size", "must lie in [0.3, 2]");
   require_option(psf_sigma_mm >= 0.0, "psf_sigma", "must be non-negative (mm)");
   require_option(margin_mm >= 0.0, "margin", "must be non-negative (mm)");

@@ -1,5 +1,7 @@
 #include "solver/impedance_command.h"
 
+#include <cmath>
+#include <complex>
 #include <cstdio>
 #include <memory>
 #include <numbers>
@@ -11,6 +13,7 @@
 #include "pipeline/format.h"
 #include "pipeline/options.h"
 #include "pipeline/progress.h"
+#include "solver/parameters.h"
 
 namespace hepaflow::solver {
 namespace {
@@ -92,6 +95,21 @@ void write_impulse_response(const std::filesystem::path& file, const StructuredT
 }  // namespace
 
 void ImpedanceOptions::check() const {
+  // The flags carry a parameter file's [blood], [flow] and [outlet] keys, held to the same physical
+  // bounds: past them the tree's impedance overflows (a density or viscosity of 1e300 printed NaN with
+  // exit 0). The flag is the key's last part.
+  try {
+    BloodParameters{tree.density_g_per_cm3, tree.viscosity_g_per_cm_s}.check("");
+    FlowParameters flow;
+    flow.period_s = tree.period_s;
+    flow.check("");
+    OutletParameters outlet;
+    outlet.tree = tree;
+    outlet.check("", "outlet");
+  } catch (const Error& e) {
+    const std::size_t dot = e.item().rfind('.');
+    throw OptionError(dot == std::string::npos ? e.item() : e.item().substr(dot + 1), e.problem());
+  }
   require_option(!(tree.root_radius_cm > kWidestRootRadiusCm), "root_radius_cm",
                  "must be at most " + format_number(kWidestRootRadiusCm) +
                      " cm (the aortic root is about 1.5 cm), got " + format_number(tree.root_radius_cm) +
@@ -117,7 +135,15 @@ void run_impedance(const ImpedanceOptions& options) {
   const StructuredTreeParameters& p = options.tree;
   const std::vector<std::string> comments = describe(p, structured_tree_size(p));
   const std::vector<double> omega = harmonics_rad_per_s(p.period_s, options.harmonics);
-  write_impedance(options.output, omega, impedance_at(p, omega), comments);
+  const std::vector<std::complex<double>> z = impedance_at(p, omega);
+  // Never a NaN printed as a result: a tree the bounds let through but the model cannot evaluate is
+  // refused (none is known).
+  for (std::size_t k = 0; k < z.size(); ++k) {
+    require(std::isfinite(z[k].real()) && std::isfinite(z[k].imag()),
+            "impedance: Z is not finite at omega = " + format_number(omega[k]) +
+                " rad/s: the tree's parameters are outside what the model evaluates");
+  }
+  write_impedance(options.output, omega, z, comments);
   if (!options.impulse_response.empty())
     write_impulse_response(options.impulse_response, p, options.samples, comments);
 }

@@ -566,7 +566,12 @@ TEST(Phantom, RejectsBadOptions) {
   EXPECT_EQ(as_flags(options), "--voxel-size: must lie in (0.05, 5] mm");
   options = PhantomOptions();
   options.noise_hu = -1.0;
-  EXPECT_EQ(as_flags(options), "--noise: must be non-negative (HU)");
+  EXPECT_EQ(as_flags(options), "--noise: must lie in [0, 1000] HU");
+  options.noise_hu = 1e300;
+  EXPECT_EQ(as_flags(options), "--noise: must lie in [0, 1000] HU");
+  options = PhantomOptions();
+  options.psf_sigma_mm = 1e300;
+  EXPECT_EQ(as_flags(options), "--psf-sigma: must be at most 20 mm");
   options = PhantomOptions();
   options.portal_terminal_radius_mm = 7.0;
   EXPECT_EQ(as_flags(options), "--portal-terminal-radius: must lie in [0.3 mm, --portal-inlet-radius)");

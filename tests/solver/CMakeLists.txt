@@ -1,7 +1,7 @@
 # Solver tests.
 # --- structured tree ---
 hepaflow_add_test(test_structured_tree SOURCES test_structured_tree.cpp LINKS hepaflow_structured_tree
-                  LABELS solver)
+                  hepaflow_solver LABELS solver)
 hepaflow_add_test(test_outlet_convolution SOURCES test_outlet_convolution.cpp LINKS hepaflow_structured_tree
                   LABELS solver)
 
