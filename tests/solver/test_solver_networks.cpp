@@ -309,11 +309,13 @@ TEST(SolveOptions, BadValuesNameTheOption) {
   EXPECT_EQ(error_of(impedance).key(), "root_radius_cm");
   // A density, viscosity, period or lrr of 1e300 printed Z = NaN with exit 0: the flags are held to
   // the bounds of the parameter file's keys of the same names.
-  for (const auto& [key, set] : std::vector<std::pair<std::string, std::function<void(ImpedanceOptions&)>>>{
-           {"density_g_per_cm3", [](ImpedanceOptions& o) { o.tree.density_g_per_cm3 = 1e300; }},
-           {"viscosity_g_per_cm_s", [](ImpedanceOptions& o) { o.tree.viscosity_g_per_cm_s = 1e300; }},
-           {"period_s", [](ImpedanceOptions& o) { o.tree.period_s = 1e300; }},
-           {"lrr", [](ImpedanceOptions& o) { o.tree.lrr = 1e300; }}}) {
+  using Setter = std::function<void(ImpedanceOptions&)>;
+  const std::vector<std::pair<std::string, Setter>> huge = {
+      {"density_g_per_cm3", [](ImpedanceOptions& o) { o.tree.density_g_per_cm3 = 1e300; }},
+      {"viscosity_g_per_cm_s", [](ImpedanceOptions& o) { o.tree.viscosity_g_per_cm_s = 1e300; }},
+      {"period_s", [](ImpedanceOptions& o) { o.tree.period_s = 1e300; }},
+      {"lrr", [](ImpedanceOptions& o) { o.tree.lrr = 1e300; }}};
+  for (const auto& [key, set] : huge) {
     ImpedanceOptions bad;
     bad.harmonics = 4;
     set(bad);
