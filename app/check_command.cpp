@@ -94,6 +94,7 @@ std::string run_size_note(const Network& network, const fs::path& file, const Ch
 
 void check_network(const fs::path& file, const CheckContext& context) {
   const Network network = solver::read_solver_network(file);
+  if (context.params) solver::check_overrides_match(*context.params, network, context.params_file);
   double total_length = 0.0;
   for (const Vessel& v : network.vessels) total_length += v.length;
   const std::string size = run_size_note(network, file, context);

@@ -79,17 +79,6 @@ Network read_solver_network(const std::filesystem::path& path) {
   return network;
 }
 
-namespace {
-
-// The parameter file, with the cardiac period of --period-s if given: an inflow imposed on another
-// patient (the paper's simulations 5 and 6) brings its own heart rate.
-SolverParameters read_solve_parameters(const SolveOptions& options) {
-  SolverParameters params = read_parameters(options.params);
-  if (options.period_s) params.flow.period_s = *options.period_s;
-  return params;
-}
-
-// The parameter file's [terminals.<id>] and [vessels.<id>] must name vessels of this network.
 void check_overrides_match(const SolverParameters& params, const Network& network,
                            const std::filesystem::path& file) {
   for (const auto& [id, outlet] : params.terminal_outlets) {
@@ -101,6 +90,16 @@ void check_overrides_match(const SolverParameters& params, const Network& networ
     require(id >= 0 && static_cast<std::size_t>(id) < network.vessels.size(), file,
             "vessels." + std::to_string(id), "is not a vessel of the network");
   }
+}
+
+namespace {
+
+// The parameter file, with the cardiac period of --period-s if given: an inflow imposed on another
+// patient (the paper's simulations 5 and 6) brings its own heart rate.
+SolverParameters read_solve_parameters(const SolveOptions& options) {
+  SolverParameters params = read_parameters(options.params);
+  if (options.period_s) params.flow.period_s = *options.period_s;
+  return params;
 }
 
 // --plot-vessels, or the root and up to three terminals spread over the id range (near, middle, far

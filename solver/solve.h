@@ -48,6 +48,11 @@ struct SolveOptions {
 // Reads a network in either accepted form (see SolveOptions::network).
 Network read_solver_network(const std::filesystem::path& path);
 
+// The parameter file's [terminals.<id>] and [vessels.<id>] must name vessels (terminals) of
+// `network`; an Error names `file` and the section.
+void check_overrides_match(const SolverParameters& params, const Network& network,
+                           const std::filesystem::path& file);
+
 // Runs the stage; returns the simulation for callers that want the numbers.
 SimulationResult solve(const SolveOptions& options);
 

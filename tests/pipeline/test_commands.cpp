@@ -198,6 +198,13 @@ TEST_F(CheckCommand, ANetworkTooLargeToSolveIsSaidOrRefused) {
       << error;
   EXPECT_NE(error.find("more than the limit 100 MB"), std::string::npos) << error;
 
+  // As solve does, per-vessel and per-terminal overrides must name vessels of the network.
+  const fs::path missing = write("missing.toml", "[terminals.99999]\nr_min_cm = 0.02\n");
+  const std::string override_error = stderr_of({"check", missing.string(), star.string()});
+  EXPECT_NE(override_error.find(missing.string() + ": terminals.99999: is not a terminal vessel"),
+            std::string::npos)
+      << override_error;
+
   const fs::path small_star = dir_ / "small_star.network.json";
   write_network(small_star, star_network(3));
   testing::internal::CaptureStdout();
