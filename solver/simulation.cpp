@@ -940,31 +940,21 @@ class Run {
     return change;
   }
 
-  // The longest time a wave takes from the root's inlet to a terminal's outlet at the reference wave
-  // speeds, s, and that terminal.
+  // The longest time a wave takes from the root's inlet to a vessel's end at the reference wave
+  // speeds, s, and that vessel: the sum of dx/c0 over each path from the root (vessel 0).
   std::pair<double, int> longest_wave_transit() const {
-    std::vector<double> arrival(vessels_.size(), -1.0);
     std::pair<double, int> longest{0.0, 0};
-    for (const Vessel& vessel : network_.vessels) {
-      // Parents first: a vessel's arrival time is its parent's plus its own crossing.
-      std::vector<int> chain;
-      for (int id = vessel.id; arrival[static_cast<std::size_t>(id)] < 0.0;) {
-        chain.push_back(id);
-        const std::optional<int>& parent = network_.vessels[static_cast<std::size_t>(id)].parent;
-        if (!parent) break;
-        id = *parent;
-      }
-      for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
-        const VesselModel& v = vessels_[static_cast<std::size_t>(*it)];
-        double crossing_s = 0.0;
-        for (double f : v.f) crossing_s += v.dx_cm / std::sqrt(f / (2.0 * rho_));
-        crossing_s *= static_cast<double>(v.n_points - 1) / static_cast<double>(v.n_points);
-        const std::optional<int>& parent = network_.vessels[static_cast<std::size_t>(*it)].parent;
-        arrival[static_cast<std::size_t>(*it)] =
-            crossing_s + (parent ? arrival[static_cast<std::size_t>(*parent)] : 0.0);
-        if (arrival[static_cast<std::size_t>(*it)] > longest.first)
-          longest = {arrival[static_cast<std::size_t>(*it)], *it};
-      }
+    std::vector<std::pair<int, double>> to_visit{{0, 0.0}};  // vessel, time its inlet is reached
+    while (!to_visit.empty()) {
+      const auto [id, inlet_s] = to_visit.back();
+      to_visit.pop_back();
+      const VesselModel& v = vessels_[static_cast<std::size_t>(id)];
+      double end_s = inlet_s;
+      for (int j = 0; j + 1 < v.n_points; ++j)
+        end_s += v.dx_cm / std::sqrt(v.f[static_cast<std::size_t>(j)] / (2.0 * rho_));
+      if (end_s > longest.first) longest = {end_s, id};
+      for (int child : network_.vessels[static_cast<std::size_t>(id)].children)
+        to_visit.emplace_back(child, end_s);
     }
     return longest;
   }
